@@ -1,0 +1,37 @@
+# `make demo` and `make test` set up everything on a fresh Debian/Ubuntu machine, then run.
+SHELL := /bin/bash
+VENV := .venv
+PY := $(VENV)/bin/python
+# Debian packages: headless EGL (Mesa llvmpipe on a CPU-only machine), LLVM >= 16 for Dr.Jit,
+# OpenEXR's tools (exrheader), and Chromium for the review page's browser test.
+DEBS := libegl1 libegl-mesa0 libgl1-mesa-dri libllvm19 openexr chromium
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+.PHONY: demo test bench setup debs clean
+
+demo: setup
+	$(VENV)/bin/hairpass demo -o out
+
+test: setup
+	$(PY) -m pytest -q tests
+
+bench: setup
+	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
+
+setup: debs $(VENV)/.installed
+
+debs:
+	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+$(VENV)/.installed: pyproject.toml
+	@[ -x $(PY) ] || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test]'
+	touch $@
+
+clean:
+	rm -rf $(VENV) out build dist *.egg-info

@@ -1,0 +1,73 @@
+"""The ``hairpass`` command. Each subcommand lives in its stage's module, which provides
+``add_arguments(parser)`` and ``run(args) -> int``; heavy imports stay inside ``run`` so that
+``hairpass --help`` is quick. Errors become one line on stderr and a non-zero exit, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+from . import __version__
+from .errors import HairpassError
+
+# subcommand -> (module, one-line help); the contract of shared/DESIGN.md
+COMMANDS = {
+    "demo": ("hairpass.demo", "the built-in creature, groomed, rendered and composited"),
+    "groom": ("hairpass.groom.cli", "control hairs on a skin OBJ -> control-hair file"),
+    "interpolate": ("hairpass.interpolate.cli", "control-hair file -> hair as RIB, USD or .npz"),
+    "render": ("hairpass.render.cli", "render a scene's passes to float EXR"),
+    "rib": ("hairpass.ribscene", "the whole scene as RIB for a RenderMan-compliant renderer"),
+    "comp": ("comp.cli", "run a compositing graph (or the Shake preset) over frames"),
+    "review": ("hairpass.review", "pictures of the passes for review"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="hairpass", description=__doc__.split("\n")[0].strip())
+    p.add_argument("--version", action="version", version=f"hairpass {__version__}")
+    p.add_argument("-v", "--verbose", action="store_true", help="say more (GL renderer, timings)")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, (module, help_) in COMMANDS.items():
+        sp = sub.add_parser(name, help=help_, description=help_)
+        sp.set_defaults(_module=module)
+        try:
+            mod = importlib.import_module(module)
+        except ImportError as e:
+            sp.set_defaults(_missing=str(e))
+            continue
+        mod.add_arguments(sp)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="hairpass: %(message)s", stream=sys.stderr)
+    return run_guarded(lambda: importlib.import_module(args._module).run(args), args)
+
+
+def run_guarded(fn, args=None) -> int:
+    """Run ``fn``; turn hairpass and OS errors into one line and an exit code."""
+    if args is not None and getattr(args, "_missing", None):
+        print(f"hairpass: error: {args.command} is not available ({args._missing})", file=sys.stderr)
+        return 2
+    try:
+        return int(fn() or 0)
+    except HairpassError as e:
+        print(f"hairpass: error: {e}", file=sys.stderr)
+        return 1
+    except OSError as e:
+        name = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"hairpass: error: {name}{e.strerror or e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("hairpass: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

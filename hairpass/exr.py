@@ -1,0 +1,138 @@
+"""Multi-layer float EXR files, named as Nuke and OpenImageIO expect (``diffuse_key.R``).
+
+Written through OpenEXR's official bindings, lossless (ZIP by default; PIZ allowed; never DWA or
+B44, which are lossy), to a temporary name then renamed. Images in memory are (H, W) or (H, W, C)
+float32 arrays with row 0 at the **top** of the picture.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .files import atomic_path
+
+LOSSLESS = {"zip": "ZIP_COMPRESSION", "zips": "ZIPS_COMPRESSION", "piz": "PIZ_COMPRESSION",
+            "rle": "RLE_COMPRESSION", "none": "NO_COMPRESSION"}
+
+# channel suffixes a layer of C components gets
+_SUFFIXES = {1: ("Y",), 2: ("X", "Y"), 3: ("R", "G", "B"), 4: ("R", "G", "B", "A")}
+
+
+def channel_names(layer: str, n: int) -> list[str]:
+    """Channel names of a layer with ``n`` components; the beauty layer ("") has no prefix."""
+    if layer == "depth" and n == 1:
+        return ["depth.Z"]
+    suffix = _SUFFIXES.get(n)
+    if suffix is None:
+        suffix = tuple(str(i) for i in range(n))
+    return [f"{layer}.{s}" if layer else s for s in suffix]
+
+
+@dataclass
+class Image:
+    """Layers of one frame. ``layers``: name -> (H, W, C) float32; "" is the beauty RGBA."""
+
+    layers: dict[str, np.ndarray] = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        for a in self.layers.values():
+            return a.shape[:2]
+        return (0, 0)
+
+
+def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compression: str = "zip",
+          half: bool = False):
+    """Write ``layers`` (name -> (H, W) or (H, W, C) float arrays) as one multi-layer EXR, atomically.
+
+    ``half`` stores float16 (say so: it is never chosen silently); data layers default to float32.
+    """
+    import OpenEXR
+
+    if compression not in LOSSLESS:
+        raise InputError(f"compression '{compression}' is not lossless; use one of {', '.join(LOSSLESS)}")
+    channels = {}
+    shape = None
+    for name, a in layers.items():
+        a = np.asarray(a)
+        if a.ndim == 2:
+            a = a[..., None]
+        if shape is None:
+            shape = a.shape[:2]
+        elif a.shape[:2] != shape:
+            raise ValueError(f"layer '{name}' is {a.shape[:2]}, the others {shape}")
+        dtype = np.float16 if half else np.float32
+        for i, cname in enumerate(channel_names(name, a.shape[2])):
+            channels[cname] = np.ascontiguousarray(a[..., i], dtype=dtype)
+    header = {"compression": getattr(OpenEXR, LOSSLESS[compression]), "type": OpenEXR.scanlineimage}
+    for k, v in (meta or {}).items():
+        header[k] = _meta_value(v)
+    with atomic_path(path, suffix=".exr") as tmp:
+        OpenEXR.File(header, channels).write(str(tmp))
+
+
+def _meta_value(v):
+    if isinstance(v, np.ndarray):
+        v = v.astype(np.float32)
+        if v.shape == (4, 4):
+            return v
+        return v.tolist() if v.ndim else float(v)
+    if isinstance(v, (bool, np.bool_)):
+        return int(v)
+    if isinstance(v, (int, float, str, np.floating, np.integer)):
+        return v.item() if hasattr(v, "item") else v
+    return str(v)
+
+
+def read(path, layers: list[str] | None = None) -> Image:
+    """Read an EXR into layers: channels grouped by the prefix before the last dot.
+
+    ``layers`` restricts to those names ("" is the beauty). Raises :class:`InputError` naming the file.
+    """
+    import OpenEXR
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such EXR file", path)
+    try:
+        f = OpenEXR.File(str(path), separate_channels=True)
+    except Exception as e:
+        raise InputError(f"not a readable EXR file ({e})", path) from e
+    part = f.parts[0]
+    chans = part.channels
+    groups: dict[str, list[str]] = {}
+    for cname in chans:
+        layer, _, _ = cname.rpartition(".")
+        groups.setdefault(layer, []).append(cname)
+    out = {}
+    for layer, names in groups.items():
+        if layers is not None and layer not in layers:
+            continue
+        names = _order(layer, names)
+        out[layer] = np.stack([np.asarray(chans[n].pixels, np.float32) for n in names], axis=-1)
+    if layers is not None:
+        missing = [l for l in layers if l not in out]
+        if missing:
+            have = ", ".join(sorted(l or "(beauty)" for l in groups))
+            raise InputError(f"no layer {', '.join(repr(m) for m in missing)} (it has: {have})", path)
+    meta = {k: v for k, v in part.header.items()}
+    return Image(out, meta)
+
+
+def _order(layer: str, names: list[str]) -> list[str]:
+    want = ["R", "G", "B", "A", "X", "Y", "Z"]
+    key = lambda n: (want.index(n.rpartition(".")[2]) if n.rpartition(".")[2] in want else 99, n)
+    return sorted(names, key=key)
+
+
+def layer_names(path) -> list[str]:
+    """The channel names in an EXR file, from its header alone."""
+    import OpenEXR
+
+    f = OpenEXR.File(str(path), separate_channels=True, header_only=True)
+    return sorted(c.name if hasattr(c, "name") else str(c) for c in f.parts[0].header["channels"])
