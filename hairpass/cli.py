@@ -18,7 +18,7 @@ COMMANDS = {
     "demo": ("hairpass.demo", "the built-in creature, groomed, rendered and composited"),
     "groom": ("hairpass.groom.cli", "control hairs on a skin OBJ -> control-hair file"),
     "interpolate": ("hairpass.interpolate.cli", "control-hair file -> hair as RIB, USD or .npz"),
-    "render": ("hairpass.render.cli", "render a scene's passes to float EXR"),
+    "render": ("hairpass.shots.cli", "render a scene's passes to float EXR"),
     "rib": ("hairpass.ribscene", "the whole scene as RIB for a RenderMan-compliant renderer"),
     "comp": ("comp.cli", "run a compositing graph (or the Shake preset) over frames"),
     "review": ("hairpass.review", "pictures of the passes for review"),

@@ -51,6 +51,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "rib": ("str", None, "pre-interpolated Curves (a RIB archive): the cache path"),
         "opacity": ("opacity", 1.0, "hair opacity: a number, or [root, tip]"),
         "seed": ("int", 0, "global seed of the interpolation (0: the control file's own streams)"),
+        "curves": ("strlist", [], "more hair to render beside it: .hair (Cem Yuksel), .usd/.usda/.usdc, .rib"),
     },
 }
 
@@ -172,6 +173,12 @@ def _coerce(path, where: str, key: str, kind: str, value):
         if not all(np.isfinite(v) for v in value):
             bad("finite numbers")
         return [float(v) for v in value]
+    if kind == "strlist":
+        if isinstance(value, str):
+            value = [value]
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            bad("a list of strings")
+        return list(value)
     if kind == "any":
         return value
     raise AssertionError(kind)
@@ -265,4 +272,5 @@ def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
     for k in ("control", "rib"):
         if hair[k]:
             hair[k] = str(base / hair[k])
+    hair["curves"] = [str(base / c) for c in hair["curves"]]
     return Scene(camera, tuple(lights), skin, hair, sections, str(path))
