@@ -1,0 +1,169 @@
+"""gerrycurl's interpolation (thesis ch. 5): control hairs → hundreds of thousands of hairs.
+
+``interpolate(ch, options) -> Hairs`` for all at once; ``iter_interpolate`` yields the same hairs in
+blocks of bounded size (what the RIB writer streams, so memory stays flat in the hair count). Hairs
+come triangle after triangle in the control file's order, hair k of a triangle from counter k of the
+triangle's own random stream; guard hairs (``ch.guard``) follow unchanged at the end.
+
+Options (``InterpolateOptions``), every one documented once here:
+
+| option | type | default | meaning |
+|---|---|---|---|
+| seed | int | 0 | global seed mixed into every triangle's stream (0: the file's own streams) |
+| backend | str | "jit" | "jit" (Dr.Jit LLVM kernel) or "numpy" (the reference; bit-identical) |
+| block | int | 262144 | most hairs per block of ``iter_interpolate`` |
+| smooth_roots | str | "" | "" (flat triangle, the thesis), "pn" (curved PN triangle) or "phong" |
+| phong_alpha | float | 0.5 | Phong tessellation shape factor in [0, 1] |
+| clump | float | 0.0 | clump strength in [0, 1]: 1 pulls tips onto the clump centre hair |
+| clump_size | float | 0.02 | clump spacing on the skin, object space (> 0) |
+| clump_rate | float | 1.0 | pull along the length ∝ (i/3)^rate: larger = only the tips clump (> 0) |
+| clump_noise | float | 0.3 | per-clump random reduction of the strength, in [0, 1] |
+| lod_fraction | float or None | None | keep this fraction f in (0, 1] of the hairs |
+| lod_hairs_per_pixel | float or None | None | pick f per triangle for this many hairs per pixel² (needs lod_camera or lod_detail) |
+| lod_camera | scene.Camera or None | None | the camera that sees the hair (per-triangle f from view depth) |
+| lod_detail | float or None | None | RunProgram's detail: pixel area of the bound (one f for all: target × detail / hairs) |
+| lod_band | float | 0.1 | rank width over which hairs near the cut thin out |
+| params | bool | False | parameter-space interpolation (§5.4): interpolate groom parameters, grow each hair |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterator
+
+import numpy as np
+
+from ..errors import InputError
+from ..model import ControlHairs, Hairs
+from . import modes, reference, sampling
+from .sampling import counts
+
+__all__ = ["InterpolateOptions", "interpolate", "iter_interpolate", "counts", "expected_count"]
+
+
+@dataclass(frozen=True)
+class InterpolateOptions:
+    seed: int = 0
+    backend: str = "jit"
+    block: int = 262144
+    smooth_roots: str = ""
+    phong_alpha: float = 0.5
+    clump: float = 0.0
+    clump_size: float = 0.02
+    clump_rate: float = 1.0
+    clump_noise: float = 0.3
+    lod_fraction: float | None = None
+    lod_hairs_per_pixel: float | None = None
+    lod_camera: object = None
+    lod_detail: float | None = None
+    lod_band: float = 0.1
+    params: bool = False
+
+    def check(self) -> "InterpolateOptions":
+        def bad(name, value, want):
+            raise InputError(f"interpolation option {name} = {value!r}: {want}")
+        if self.backend not in ("jit", "numpy"):
+            bad("backend", self.backend, "expected 'jit' or 'numpy'")
+        if self.block < 1:
+            bad("block", self.block, "must be >= 1")
+        if self.smooth_roots not in ("", "pn", "phong"):
+            bad("smooth_roots", self.smooth_roots, "expected '', 'pn' or 'phong'")
+        if not 0 <= self.phong_alpha <= 1:
+            bad("phong_alpha", self.phong_alpha, "must be in [0, 1]")
+        if not 0 <= self.clump <= 1:
+            bad("clump", self.clump, "must be in [0, 1]")
+        if self.clump_size <= 0:
+            bad("clump_size", self.clump_size, "must be > 0")
+        if self.clump_rate <= 0:
+            bad("clump_rate", self.clump_rate, "must be > 0")
+        if not 0 <= self.clump_noise <= 1:
+            bad("clump_noise", self.clump_noise, "must be in [0, 1]")
+        if self.lod_fraction is not None and not 0 < self.lod_fraction <= 1:
+            bad("lod_fraction", self.lod_fraction, "must be in (0, 1]")
+        if self.lod_hairs_per_pixel is not None:
+            if self.lod_hairs_per_pixel <= 0:
+                bad("lod_hairs_per_pixel", self.lod_hairs_per_pixel, "must be > 0")
+            if self.lod_camera is None and self.lod_detail is None:
+                bad("lod_hairs_per_pixel", self.lod_hairs_per_pixel, "needs lod_camera or lod_detail")
+        if not 0 <= self.lod_band <= 1:
+            bad("lod_band", self.lod_band, "must be in [0, 1]")
+        return self
+
+
+def expected_count(ch: ControlHairs) -> float:
+    """Σ density × rest area: the expected number of interpolated hairs."""
+    return float((ch.density.astype(np.float64) * ch.rest_area.astype(np.float64)).sum())
+
+
+def _lod_per_triangle(ch: ControlHairs, o: InterpolateOptions, n: np.ndarray) -> np.ndarray | None:
+    """(T,) f per triangle, or None when every hair is kept."""
+    T = ch.n_triangles
+    if o.lod_fraction is not None:
+        return np.full(T, o.lod_fraction)
+    if o.lod_hairs_per_pixel is None:
+        return None
+    if o.lod_camera is not None:
+        centroid = ch.cvs[ch.triangles, 0, :].mean(axis=1)
+        return modes.lod_fraction_camera(centroid, ch.density, o.lod_camera, o.lod_hairs_per_pixel)
+    total = max(int(n.sum()), 1)
+    return np.full(T, min(1.0, o.lod_hairs_per_pixel * max(o.lod_detail, 0.0) / total))
+
+
+def iter_interpolate(ch: ControlHairs, options: InterpolateOptions | None = None) -> Iterator[Hairs]:
+    """The hairs of ``interpolate`` in blocks of at most ``options.block`` (whole triangles; a triangle
+    with more hairs than that is one block), then the guard hairs."""
+    o = (options or InterpolateOptions()).check()
+    n = counts(ch, o.seed)
+    pk = sampling.pack(ch)
+    lod_f = _lod_per_triangle(ch, o, n)
+    vnormal = modes.vertex_normals(ch) if o.smooth_roots else None
+    clump_steps = modes.clump_n(ch.rest_area, o.clump_size) if o.clump > 0 else None
+    grow = None
+    if o.params:
+        from .params import grower
+        grow = grower(ch, o)
+    need_bary = bool(o.smooth_roots) or o.clump > 0 or grow is not None
+    if o.backend == "jit":
+        from . import kernel
+
+        def base(tri, k):
+            return kernel.base(pk, tri, k, o.seed, want_bary=need_bary)
+    else:
+        def base(tri, k):
+            return reference.base(pk, tri, k, o.seed)
+
+    for rows in sampling.blocks(n, o.block):
+        tri, k = sampling.hair_index(n, rows)
+        weight = None
+        if lod_f is not None:
+            rank = reference.barycentric(pk.fid[tri], o.seed, k)[4]
+            weight = modes.lod_weight(rank, lod_f[tri], o.lod_band)
+            keep = weight > 0
+            tri, k, weight = tri[keep], k[keep], weight[keep]
+        f, bary = base(tri, k)
+        P, width = f["P"], f["width"]
+        corners = pk.corners[tri]
+        if grow is not None:
+            P = grow(P, tri, k, bary, corners)
+        if clump_steps is not None:
+            P = modes.clump(P, ch.cvs[corners], bary, clump_steps[tri], pk.fid[tri], o.seed,
+                            o.clump, o.clump_rate, o.clump_noise)
+        if vnormal is not None:
+            offset = modes.smooth_root_offset(ch.cvs[corners, 0, :], vnormal[corners], bary,
+                                              o.smooth_roots, o.phong_alpha)
+            P = P + offset[:, None, :]
+        if weight is not None:
+            width = width * weight[:, None]
+        yield Hairs(P=P, width=width, colour=f["colour"], opacity=f["opacity"],
+                    surface_normal=f["surface_normal"], surface_uv=f["surface_uv"],
+                    triangle_id=ch.triangle_id[tri], rand=f["rand"])
+    if ch.guard is not None and len(ch.guard):
+        yield ch.guard
+
+
+def interpolate(ch: ControlHairs, options: InterpolateOptions | None = None) -> Hairs:
+    """Every hair of the control hairs (DESIGN: same file → same hairs in the same order)."""
+    parts = list(iter_interpolate(ch, options))
+    if len(parts) == 1:
+        return parts[0]
+    return Hairs.concat(parts)
