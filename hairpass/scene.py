@@ -124,9 +124,18 @@ class Scene:
 EXTRA_SECTIONS: dict[str, dict[str, tuple]] = {}
 
 
-def register_section(name: str, schema: dict[str, tuple]):
-    """Let a stage declare a scene section (e.g. ``[render]``, ``[shading]``) with its schema."""
+# Sections' own value checks (ranges, choices): name -> check(table, path), raising InputError.
+EXTRA_CHECKS: dict[str, object] = {}
+
+
+def register_section(name: str, schema: dict[str, tuple], check=None):
+    """Let a stage declare a scene section (e.g. ``[render]``, ``[shading]``) with its schema.
+
+    ``check(table, path)``, if given, validates the filled-in table's values and raises InputError.
+    """
     EXTRA_SECTIONS[name] = schema
+    if check is not None:
+        EXTRA_CHECKS[name] = check
 
 
 def _plain(x):
@@ -219,6 +228,7 @@ def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
     base = path.parent
     # the stages that own sections register them on import
     from . import render as _render  # noqa: F401  (registers [render], [shading], ...)
+    from . import shading as _shading  # noqa: F401  (registers [shading])
 
     schemas = {**SCHEMA, **EXTRA_SECTIONS}
     sections: dict = {}
@@ -233,6 +243,9 @@ def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
     for name, schema in schemas.items():
         if name != "light" and name not in ("skin", "hair"):
             sections.setdefault(name, check_table(path, name, {}, schema))
+    for name, check in EXTRA_CHECKS.items():
+        if name in sections:
+            check(sections[name], path)
     c = sections["camera"]
     if not 0 < c["fov"] < 180:
         raise InputError(f"[camera] fov = {c['fov']}: must be between 0 and 180 degrees", path)
