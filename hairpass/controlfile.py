@@ -1,0 +1,483 @@
+"""The control-hair file: the XML of DESIGN's contract (thesis table 5.1) and a compact binary form.
+
+``write(path, ch)``: ``.xml`` -> XML, any other suffix (``.hpc``, ``.npz``) -> compact.
+``read(path)``: tells the two apart by content (a zip signature, or XML text), not by name.
+
+**XML.** One ``<triangle id density restArea>`` per triangle holding three ``<point>``s in the triangle's
+vertex order, with the contract's attributes ``normal uv rootWidth tipWidth rootColour tipColour cvs``
+and these extras: ``id`` (the point's index: points shared by triangles are written again each time, as
+the thesis' format does, and the reader folds them back into one), ``vertex`` (the skin vertex id),
+``opacity`` (root tip), ``param-<name>`` (groom parameters for gerrycurl's parameter-space mode). Guard
+hairs follow the triangles in ``<guard><hair cvs width colour opacity normal uv rand/></guard>``.
+Floats are written as the shortest text that reads back as the same float32, so XML -> compact -> XML
+is exact. The root element carries ``version="1"``, the counts, ``bound`` (the box holding every hair
+interpolation can make, for RenderMan's procedural) and free-form ``meta`` attributes.
+
+Reading streams (expat, via defusedxml's SAX reader with DTDs forbidden: no entity is ever declared,
+expanded or fetched, so billion-laughs and XXE files are refused before anything is resolved), checks
+counts and shapes, rejects NaN/inf and negative widths, densities and areas, and names the line of
+every error.
+
+**Compact** (``.hpc``): an uncompressed ``.npz`` (zip of ``.npy``, read with ``allow_pickle=False``)
+holding each control hair once and the triangles as indices: ``format`` (``b"hairpass-control 1"``),
+``triangle_id (T,) int64``, ``triangles (T, 3) int32``, ``density (T,) f4``, ``rest_area (T,) f4``,
+``cvs (N, 4, 3) f4``, ``normal (N, 3) f4``, ``uv (N, 2) f4``, ``root_width (N,) f4``, ``tip_width (N,) f4``,
+``root_colour (N, 3) f4``, ``tip_colour (N, 3) f4``, optional ``opacity (N, 2) f4``, ``vertex (N,) int64``,
+``param.<name>``, ``guard.<field>`` (the Hairs fields) and ``meta`` (UTF-8 JSON of a str -> str dict).
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .files import atomic_path
+from .model import ControlHairs, Hairs
+
+FORMAT = b"hairpass-control 1"
+VERSION = "1"
+
+# XML point attribute -> (ControlHairs field, values per point, required)
+POINT_ATTRS = {
+    "normal": ("normal", 3, True), "uv": ("uv", 2, True),
+    "rootWidth": ("root_width", 1, True), "tipWidth": ("tip_width", 1, True),
+    "rootColour": ("root_colour", 3, True), "tipColour": ("tip_colour", 3, True),
+    "opacity": ("opacity", 2, False), "cvs": ("cvs", 12, True),
+}
+GUARD_ATTRS = {"cvs": ("P", 12), "width": ("width", 2), "colour": ("colour", 6), "opacity": ("opacity", 2),
+               "normal": ("surface_normal", 3), "uv": ("surface_uv", 2), "rand": ("rand", 1)}
+_ROOT_RESERVED = {"version", "triangles", "points", "bound"}
+_NONNEG = {"root_width", "tip_width", "density", "rest_area", "width", "opacity"}
+
+
+# ----------------------------------------------------------------------------------------------- write
+
+def write(path, ch: ControlHairs) -> None:
+    """Write ``ch``: XML if ``path`` ends in ``.xml``, else the compact form. Atomic."""
+    ch.validate()
+    _check_values(ch, str(path))
+    if Path(path).suffix.lower() == ".xml":
+        write_xml(path, ch)
+    else:
+        write_compact(path, ch)
+
+
+def _fmt(a: np.ndarray) -> list[str]:
+    """Per row, its float32 values as shortest round-trip text joined by spaces."""
+    a = np.asarray(a, np.float32)
+    a = a.reshape(len(a), -1)
+    flat = [str(x) for x in a.ravel()]  # numpy's float32 str is the shortest text that reads back exactly
+    k = a.shape[1]
+    if k == 1:
+        return flat
+    return [" ".join(flat[i:i + k]) for i in range(0, len(flat), k)]
+
+
+def _esc(s: str) -> str:
+    return (str(s).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")
+            .replace("\n", "&#10;").replace("\t", "&#9;").replace("\r", "&#13;"))
+
+
+def _params(ch: ControlHairs) -> dict[str, np.ndarray]:
+    out = {}
+    for name, v in ch.params.items():
+        v = np.asarray(v, np.float32)
+        if len(v) != ch.n_points:
+            raise ValueError(f"ControlHairs.params[{name!r}]: {len(v)} rows, expected {ch.n_points}")
+        out[name] = v.reshape(ch.n_points, -1)
+    return out
+
+
+def xml_text(ch: ControlHairs) -> str:
+    """The XML document for ``ch`` as one string."""
+    cols = {attr: _fmt(getattr(ch, field)) for attr, (field, _, _) in POINT_ATTRS.items()
+            if getattr(ch, field) is not None}
+    for name, v in _params(ch).items():
+        cols[f"param-{name}"] = _fmt(v)
+    names = list(cols)
+    vert = ch.vertex.tolist() if ch.vertex is not None else None
+    pts = []
+    for i in range(ch.n_points):
+        head = f'    <point id="{i}"' + (f' vertex="{vert[i]}"' if vert is not None else "")
+        pts.append(head + "".join(f' {n}="{cols[n][i]}"' for n in names) + "/>\n")
+    bound = " ".join(_fmt(ch.bound().reshape(1, 6)))
+    meta = "".join(f' {k}="{_esc(v)}"' for k, v in ch.meta.items() if k not in _ROOT_RESERVED)
+    out = ['<?xml version="1.0" encoding="UTF-8"?>\n',
+           f'<controlHairs version="{VERSION}" triangles="{ch.n_triangles}" points="{ch.n_points}" '
+           f'bound="{bound}"{meta}>\n']
+    dens, area = _fmt(ch.density), _fmt(ch.rest_area)
+    for t, (a, b, c), d, r in zip(ch.triangle_id.tolist(), ch.triangles.tolist(), dens, area):
+        out.append(f'  <triangle id="{t}" density="{d}" restArea="{r}">\n')
+        out += (pts[a], pts[b], pts[c])
+        out.append("  </triangle>\n")
+    if ch.guard is not None:
+        g = ch.guard
+        gcols = {attr: _fmt(getattr(g, field)) for attr, (field, _) in GUARD_ATTRS.items()}
+        out.append(f'  <guard count="{len(g)}">\n')
+        out += ["    <hair" + "".join(f' {a}="{gcols[a][i]}"' for a in GUARD_ATTRS) + "/>\n" for i in range(len(g))]
+        out.append("  </guard>\n")
+    out.append("</controlHairs>\n")
+    return "".join(out)
+
+
+def write_xml(path, ch: ControlHairs) -> None:
+    text = xml_text(ch)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_compact(path, ch: ControlHairs) -> None:
+    arrays = {"format": np.frombuffer(FORMAT, np.uint8)}
+    for f in ("triangle_id", "triangles", "density", "rest_area", "cvs", "normal", "uv", "root_width",
+              "tip_width", "root_colour", "tip_colour", "opacity", "vertex"):
+        v = getattr(ch, f)
+        if v is not None:
+            arrays[f] = v
+    for name, v in ch.params.items():
+        arrays[f"param.{name}"] = np.asarray(v, np.float32)
+    if ch.guard is not None:
+        for f in ("P", "width", "colour", "opacity", "surface_normal", "surface_uv", "triangle_id", "rand"):
+            arrays[f"guard.{f}"] = getattr(ch.guard, f)
+    arrays["meta"] = np.frombuffer(json.dumps({str(k): str(v) for k, v in ch.meta.items()}).encode(), np.uint8)
+    with atomic_path(path, suffix=".npz") as tmp:
+        with open(tmp, "wb") as f:
+            np.savez(f, **arrays)
+
+
+# ------------------------------------------------------------------------------------------------ read
+
+def read(path) -> ControlHairs:
+    """Read a control-hair file, XML or compact (told apart by content)."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4)
+    except FileNotFoundError:
+        raise InputError("no such control-hair file", path) from None
+    if head == b"PK\x03\x04":
+        return read_compact(path)
+    return read_xml(path)
+
+
+def read_compact(path) -> ControlHairs:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            d = {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as e:
+        raise InputError(f"not a readable compact control-hair file ({e})", path) from None
+    if d.get("format") is None or d["format"].tobytes() != FORMAT:
+        raise InputError("a zip file but not a hairpass compact control-hair file (no 'format' entry "
+                         f"{FORMAT.decode()!r})", path)
+    try:
+        meta = json.loads(d.pop("meta").tobytes().decode()) if "meta" in d else {}
+        params = {k[6:]: d.pop(k) for k in list(d) if k.startswith("param.")}
+        guard = {k[6:]: d.pop(k) for k in list(d) if k.startswith("guard.")}
+        d.pop("format")
+        ch = ControlHairs(**d, params=params, guard=Hairs(**guard).validate() if guard else None, meta=meta)
+        ch.validate()
+    except (TypeError, ValueError, KeyError) as e:
+        raise InputError(f"compact control-hair file is malformed: {e}", path) from None
+    _check_values(ch, path)
+    return ch
+
+
+def _check_values(ch: ControlHairs, path, lines=None):
+    """NaN/inf anywhere and negative widths/densities/areas/opacities are refused."""
+    def fail(name, arr, bad, what):
+        i = int(np.flatnonzero(bad.reshape(len(arr), -1).any(axis=1))[0])
+        line = None if lines is None else lines.get(name, lambda i: None)(i)
+        val = arr.reshape(len(arr), -1)[i]
+        raise InputError(f"{name}[{i}] = {val.tolist()}: {what}", path, line)
+
+    fields = ["density", "rest_area", "cvs", "normal", "uv", "root_width", "tip_width", "root_colour",
+              "tip_colour", "opacity"]
+    for f in fields:
+        a = getattr(ch, f)
+        if a is None or not len(a):
+            continue
+        if not np.isfinite(a).all():
+            fail(f, a, ~np.isfinite(a), "not a finite number (NaN or inf)")
+        if f in _NONNEG and (a < 0).any():
+            fail(f, a, a < 0, "negative: widths, densities, areas and opacities must be >= 0")
+    for name, a in ch.params.items():
+        if len(a) and not np.isfinite(a).all():
+            fail(f"param-{name}", a, ~np.isfinite(a), "not a finite number (NaN or inf)")
+    if ch.guard is not None:
+        for f in ("P", "width", "colour", "opacity", "surface_normal", "surface_uv", "rand"):
+            a = getattr(ch.guard, f)
+            if len(a) and not np.isfinite(a).all():
+                fail(f"guard {f}", a, ~np.isfinite(a), "not a finite number (NaN or inf)")
+            if f in _NONNEG and len(a) and (a < 0).any():
+                fail(f"guard {f}", a, a < 0, "negative")
+
+
+class _Reader:
+    """Raw expat handlers (under defusedxml's guards): collect strings while streaming, convert in bulk at the end."""
+
+    def __init__(self, path):
+        self.path = path
+        self.parser = None           # the expat parser (for line numbers)
+        self.root = None
+        self.tri_id, self.tri_dens, self.tri_area, self.tri_line = [], [], [], []
+        self.tri_pts: list[int] = []
+        self.cur: list[int] | None = None
+        self.cur_line = 0
+        self.points: dict = {}       # key -> index
+        self.pt_vals: list[tuple] = []
+        self.pt_line: list[int] = []
+        self.pt_vertex: list = []
+        self.layout = None           # the attribute names of the first point
+        self.guard: list[tuple] | None = None
+        self.guard_line: list[int] = []
+        self.guard_count = None
+        self.stack: list[str] = []
+
+    def err(self, msg, line=None):
+        return InputError(msg, self.path, self.parser.CurrentLineNumber if line is None else line)
+
+    def start(self, name, attrs):
+        parent = self.stack[-1] if self.stack else None
+        self.stack.append(name)
+        if name == "point" and parent == "triangle":
+            return self._point(attrs)
+        if name == "triangle" and parent == "controlHairs":
+            try:
+                self.tri_id.append(attrs["id"])
+                self.tri_dens.append(attrs["density"])
+                self.tri_area.append(attrs["restArea"])
+            except KeyError as e:
+                raise self.err(f"<triangle> lacks the attribute {e} (needs id, density, restArea)") from None
+            extra = set(attrs) - {"id", "density", "restArea"}
+            if extra:
+                raise self.err(f"<triangle> has unknown attribute(s) {sorted(extra)}")
+            self.cur = []
+            self.cur_line = self.parser.CurrentLineNumber
+            self.tri_line.append(self.cur_line)
+            return
+        if name == "hair" and parent == "guard":
+            extra = set(attrs) - set(GUARD_ATTRS)
+            missing = set(GUARD_ATTRS) - set(attrs)
+            if extra or missing:
+                raise self.err(f"<hair> in <guard>: unknown {sorted(extra)}, missing {sorted(missing)}")
+            self.guard.append(tuple(attrs[a] for a in GUARD_ATTRS))
+            self.guard_line.append(self.parser.CurrentLineNumber)
+            return
+        if name == "guard" and parent == "controlHairs":
+            if self.guard is not None:
+                raise self.err("a second <guard>: guard hairs go in one <guard> element")
+            self.guard = []
+            self.guard_count = attrs.get("count")
+            return
+        if name == "controlHairs" and parent is None:
+            if attrs.get("version") != VERSION:
+                raise self.err(f"controlHairs version={attrs.get('version')!r}: this reader knows version {VERSION}")
+            self.root = dict(attrs)
+            return
+        where = f"inside <{parent}>" if parent else "as the root"
+        raise self.err(f"unexpected <{name}> {where} (a control-hair file is <controlHairs> of <triangle>s of "
+                       "3 <point>s, then an optional <guard>)")
+
+    def end(self, name):
+        self.stack.pop()
+        if name == "triangle":
+            if len(self.cur) != 3:
+                raise self.err(f"<triangle id=\"{self.tri_id[-1]}\"> has {len(self.cur)} <point>s, expected 3",
+                               self.cur_line)
+            self.tri_pts += self.cur
+            self.cur = None
+
+    def _point(self, attrs):
+        pid = attrs.get("id")
+        vals = tuple(attrs.get(a) for a in self.layout) if self.layout is not None else None
+        if vals is None or None in vals or len(attrs) != len(vals) + (pid is not None) + ("vertex" in attrs):
+            self._layout(attrs)
+            vals = tuple(attrs.get(a) for a in self.layout)
+        k = (pid, attrs.get("vertex")) + vals if pid is None else pid
+        i = self.points.get(k)
+        line = self.parser.CurrentLineNumber
+        if i is None:
+            i = self.points[k] = len(self.pt_vals)
+            self.pt_vals.append(vals)
+            self.pt_line.append(line)
+            self.pt_vertex.append(attrs.get("vertex"))
+        elif pid is not None and (self.pt_vals[i] != vals or self.pt_vertex[i] != attrs.get("vertex")):
+            raise self.err(f"<point id=\"{pid}\"> differs from its first appearance at line {self.pt_line[i]}")
+        if len(self.cur) == 3:
+            raise self.err(f"<triangle id=\"{self.tri_id[-1]}\"> has more than 3 <point>s")
+        self.cur.append(i)
+
+    def _layout(self, attrs):
+        names = [a for a in attrs if a not in ("id", "vertex")]
+        for a in names:
+            if a not in POINT_ATTRS and not a.startswith("param-"):
+                raise self.err(f"<point> has unknown attribute '{a}' (known: id, vertex, {', '.join(POINT_ATTRS)}, "
+                               "param-<name>)")
+        for a, (_, _, req) in POINT_ATTRS.items():
+            if req and a not in attrs:
+                raise self.err(f"<point> lacks the attribute '{a}'")
+        if self.layout is not None and sorted(names) != sorted(self.layout):
+            raise self.err(f"<point> has attributes {sorted(names)}, the first point had {sorted(self.layout)}: "
+                           "every point needs the same ones")
+        if self.layout is None:
+            self.layout = names
+
+
+def _parse_columns(rows: list[tuple], names: list[str], widths: list[int], lines: list[int], path, what,
+                   dtype=np.float32) -> list[np.ndarray]:
+    """Bulk-convert string columns; on a bad count or token, name the row's line."""
+    out = []
+    for j, (name, k) in enumerate(zip(names, widths)):
+        col = [r[j] for r in rows]
+        text = " ".join(col)
+        try:
+            a = np.array(text.split(), dtype=np.float64)
+        except ValueError:
+            for i, s in enumerate(col):
+                try:
+                    [float(x) for x in s.split()]
+                except ValueError:
+                    raise InputError(f"{what} {name}=\"{s}\": not a number", path, lines[i]) from None
+            raise
+        if k is None:  # free width (params): the first row decides
+            k = len(col[0].split()) if col else 1
+        if a.size != k * len(col) or any(len(s.split()) != k for s in col):
+            for i, s in enumerate(col):
+                if len(s.split()) != k:
+                    raise InputError(f"{what} {name}=\"{s}\": {len(s.split())} numbers, expected {k}", path, lines[i])
+        out.append(a.astype(dtype).reshape(len(col), k))
+    return out
+
+
+def read_xml(path) -> ControlHairs:
+    from defusedxml.common import DefusedXmlException
+    from defusedxml.expatreader import DefusedExpatParser
+    from xml.sax import SAXParseException
+
+    r = _Reader(str(path))
+
+    class Parser(DefusedExpatParser):
+        def reset(self):  # keep defusedxml's guards, put our lean handlers on the same expat parser
+            super().reset()
+            self._parser.StartElementHandler = r.start
+            self._parser.EndElementHandler = r.end
+            r.parser = self._parser
+
+    p = Parser(forbid_dtd=True, forbid_entities=True, forbid_external=True, bufsize=1 << 20)
+    try:
+        with open(path, "rb") as f:
+            p.parse(f)
+    except SAXParseException as e:
+        raise InputError(f"not well-formed XML: {e.getMessage()} (column {e.getColumnNumber()}); "
+                         "is the file truncated?", path, e.getLineNumber()) from None
+    except DefusedXmlException as e:
+        line = r.parser.CurrentLineNumber if r.parser is not None else None
+        raise InputError(f"refused: {type(e).__name__} ({e}); a control-hair file has no DTD and no entities "
+                         "(a guard against billion-laughs and external-entity attacks)", path, line) from None
+    if r.root is None:
+        raise InputError("no <controlHairs> root element", path)
+    return _assemble(r, path)
+
+
+def _assemble(r: _Reader, path) -> ControlHairs:
+    T, N = len(r.tri_id), len(r.pt_vals)
+    for attr, n in (("triangles", T), ("points", N)):
+        if attr in r.root and r.root[attr] != str(n):
+            raise InputError(f"<controlHairs {attr}=\"{r.root[attr]}\"> but the file holds {n}: truncated or "
+                             "edited by hand?", path, 1)
+    if N and all(isinstance(k, str) for k in r.points):  # ids given: the points take their own indices
+        try:
+            ids = np.empty(N, np.int64)
+            for k, i in r.points.items():
+                ids[i] = int(k)
+        except ValueError:
+            raise InputError(f"<point id=\"{k}\">: not an integer", path, r.pt_line[i]) from None
+        if not np.array_equal(np.sort(ids), np.arange(N)):
+            bad = int(np.flatnonzero(np.sort(ids) != np.arange(N))[0])
+            raise InputError(f"point ids must be 0..{N - 1}, each once; id {bad} is missing or out of range",
+                             path, r.pt_line[int(np.argsort(ids)[bad])])
+        order = np.argsort(ids)
+        r.pt_vals = [r.pt_vals[i] for i in order]
+        r.pt_line = [r.pt_line[i] for i in order]
+        r.pt_vertex = [r.pt_vertex[i] for i in order]
+        r.tri_pts = ids[np.asarray(r.tri_pts, np.int64)].tolist()
+    elif any(isinstance(k, str) for k in r.points):
+        raise InputError("some <point>s have an id and some have none: give every point an id or none", path)
+    layout = r.layout or []
+    widths = [POINT_ATTRS[a][1] if a in POINT_ATTRS else None for a in layout]
+    cols = dict(zip(layout, _parse_columns(r.pt_vals, layout, widths, r.pt_line, path, "<point>")))
+    try:
+        tid = np.array(r.tri_id, dtype=np.int64)
+    except ValueError:
+        bad = next(i for i, s in enumerate(r.tri_id) if not s.lstrip("-").isdigit())
+        raise InputError(f"<triangle id=\"{r.tri_id[bad]}\">: not an integer", path, r.tri_line[bad]) from None
+    dens, area = _parse_columns(list(zip(r.tri_dens, r.tri_area)), ["density", "restArea"], [1, 1],
+                                r.tri_line, path, "<triangle>")
+    if len(np.unique(tid)) != T:
+        dup = tid[np.flatnonzero(np.diff(np.sort(tid)) == 0)[0]]
+        raise InputError(f"triangle id {dup} appears twice: ids must be unique", path,
+                         r.tri_line[int(np.flatnonzero(tid == dup)[1])])
+    vertex = None
+    if N and all(v is not None for v in r.pt_vertex):
+        try:
+            vertex = np.array(r.pt_vertex, dtype=np.int64)
+        except ValueError:
+            bad = next(i for i, s in enumerate(r.pt_vertex) if not s.lstrip("-").isdigit())
+            raise InputError(f"<point vertex=\"{r.pt_vertex[bad]}\">: not an integer", path, r.pt_line[bad]) from None
+    elif any(v is not None for v in r.pt_vertex):
+        i = next(i for i, v in enumerate(r.pt_vertex) if v is None)
+        raise InputError("this <point> has no vertex attribute while others have one", path, r.pt_line[i])
+
+    def field(attr, shape):
+        a = cols.get(attr)
+        return None if a is None else np.ascontiguousarray(a.reshape((N,) + shape))
+
+    guard = None
+    if r.guard is not None:
+        G = len(r.guard)
+        if r.guard_count is not None and r.guard_count != str(G):
+            raise InputError(f"<guard count=\"{r.guard_count}\"> but it holds {G} <hair>s", path)
+        gc = _parse_columns(r.guard, list(GUARD_ATTRS), [k for _, k in GUARD_ATTRS.values()], r.guard_line, path,
+                            "<hair>")
+        g = dict(zip(GUARD_ATTRS, gc))
+        guard = Hairs(P=g["cvs"].reshape(G, 4, 3), width=g["width"], colour=g["colour"].reshape(G, 2, 3),
+                      opacity=g["opacity"], surface_normal=g["normal"], surface_uv=g["uv"],
+                      triangle_id=np.full(G, -1, np.int64), rand=g["rand"].reshape(G)).validate()
+    params = {}
+    for a in layout:
+        if a.startswith("param-"):
+            v = cols[a]
+            params[a[6:]] = np.ascontiguousarray(v.reshape(N) if v.shape[1] == 1 else v)
+    opacity = field("opacity", (2,))
+    ch = ControlHairs(
+        triangle_id=tid,
+        triangles=np.array(r.tri_pts, dtype=np.int32).reshape(T, 3),
+        density=dens.reshape(T), rest_area=area.reshape(T),
+        cvs=field("cvs", (4, 3)), normal=field("normal", (3,)), uv=field("uv", (2,)),
+        root_width=field("rootWidth", ()), tip_width=field("tipWidth", ()),
+        root_colour=field("rootColour", (3,)), tip_colour=field("tipColour", (3,)),
+        opacity=opacity, vertex=vertex, params=params, guard=guard,
+        meta={k: v for k, v in r.root.items() if k not in _ROOT_RESERVED},
+    )
+    if N == 0:
+        empty = np.zeros((0,), np.float32)
+        ch = ControlHairs(triangle_id=tid, triangles=np.zeros((0, 3), np.int32), density=empty,
+                          rest_area=empty, cvs=np.zeros((0, 4, 3), np.float32),
+                          normal=np.zeros((0, 3), np.float32), uv=np.zeros((0, 2), np.float32),
+                          root_width=empty, tip_width=empty, root_colour=np.zeros((0, 3), np.float32),
+                          tip_colour=np.zeros((0, 3), np.float32), guard=guard, meta=ch.meta)
+    lines = {"density": lambda i: r.tri_line[i], "rest_area": lambda i: r.tri_line[i]}
+    for f in ("cvs", "normal", "uv", "root_width", "tip_width", "root_colour", "tip_colour", "opacity"):
+        lines[f] = lambda i: r.pt_line[i]
+    for name in params:
+        lines[f"param-{name}"] = lambda i: r.pt_line[i]
+    for f in ("P", "width", "colour", "opacity", "surface_normal", "surface_uv", "rand"):
+        lines[f"guard {f}"] = lambda i: r.guard_line[i]
+    _check_values(ch.validate(), path, lines)
+    return ch
+
+
+__all__ = ["read", "write", "read_xml", "read_compact", "write_xml", "write_compact", "xml_text"]

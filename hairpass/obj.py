@@ -1,0 +1,176 @@
+"""Wavefront OBJ skins: read into a ``Mesh``, write one back.
+
+What real files carry and this reader takes: ``v x y z [r g b]`` (a vertex colour after the position,
+as MeshLab writes), ``vt u v [w]``, ``vn`` (not necessarily unit length: normalised here), faces with
+``v``, ``v/vt``, ``v//vn``, ``v/vt/vn`` corners, negative (relative) indices, polygons (fan-triangulated
+in file order, as the thesis' triangulate node did), and ``o g s mtllib usemtl l p`` (accepted, ignored).
+
+Vertex ids stay exactly as in the file: the point id ``p`` (0-based order of the ``v`` lines) seeds the
+groom's randomness, so nothing is welded, sorted or dropped. UVs are per face corner (seams: more ``vt``
+than ``v``). ``vn`` are gathered per vertex: a vertex's normal is the normalised sum of the unit ``vn``
+its corners name; vertices no ``vn`` reaches get the area-weighted face normal.
+
+Errors name the file, the line and what was expected.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .files import atomic_path
+from .model import Mesh
+
+_IGNORED = {"o", "g", "s", "mtllib", "usemtl", "l", "p", "cstype", "deg", "vp", "#"}
+
+
+def _floats(parts, lo, hi, path, lineno, what):
+    if not lo <= len(parts) <= hi:
+        want = f"{lo}" if lo == hi else f"{lo} to {hi}"
+        raise InputError(f"'{what}' needs {want} numbers, found {len(parts)}", path, lineno)
+    try:
+        return [float(x) for x in parts]
+    except ValueError:
+        raise InputError(f"'{what}': not a number in '{' '.join(parts)}'", path, lineno) from None
+
+
+def face_normals(P: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(T, 3) float64 cross products (P1 - P0) x (P2 - P0): direction = normal, length = 2 x area."""
+    P = P.astype(np.float64)
+    a, b, c = P[triangles[:, 0]], P[triangles[:, 1]], P[triangles[:, 2]]
+    return np.cross(b - a, c - a)
+
+
+def vertex_normals(P: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(V, 3) float32 area-weighted unit vertex normals (zero for a vertex no triangle uses)."""
+    fn = face_normals(P, triangles)
+    n = np.zeros((len(P), 3), np.float64)
+    for k in range(3):
+        np.add.at(n, triangles[:, k], fn)
+    return _unit(n).astype(np.float32)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.where(length > 0, v / np.where(length > 0, length, 1), 0)
+
+
+def read(path) -> Mesh:
+    """Read an OBJ skin. Vertex order, UV seams and polygon order are kept as in the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except FileNotFoundError:
+        raise InputError("no such OBJ file", path) from None
+    P, C, VT, VN = [], [], [], []
+    corners: list[tuple[int, int, int]] = []  # (v, vt, vn) 0-based, -1 = absent
+    tris: list[tuple[int, int, int]] = []      # indices into corners
+    face_of: list[int] = []
+    n_faces = 0
+    for lineno, line in enumerate(text.splitlines(), 1):
+        parts = line.split()
+        if not parts:
+            continue
+        key = parts[0]
+        if key == "v":
+            vals = _floats(parts[1:], 3, 7, path, lineno, "v")
+            if len(vals) == 6:
+                C.append(vals[3:])
+            elif len(vals) not in (3, 4):
+                raise InputError(f"'v' takes x y z [w] or x y z r g b, found {len(vals)} numbers",
+                                 path, lineno)
+            elif C:
+                raise InputError("a 'v' without a colour after others with one: colour every vertex or none",
+                                 path, lineno)
+            P.append(vals[:3])
+            if C and len(C) != len(P):
+                raise InputError("a 'v' with a colour after others without one: colour every vertex or none",
+                                 path, lineno)
+        elif key == "vt":
+            VT.append(_floats(parts[1:], 1, 3, path, lineno, "vt")[:2] + ([0.0] if len(parts) == 2 else []))
+        elif key == "vn":
+            VN.append(_floats(parts[1:], 3, 3, path, lineno, "vn"))
+        elif key == "f":
+            if len(parts) < 4:
+                raise InputError(f"a face needs at least 3 corners, found {len(parts) - 1}", path, lineno)
+            first = len(corners)
+            for tok in parts[1:]:
+                corners.append(_corner(tok, len(P), len(VT), len(VN), path, lineno))
+            for k in range(1, len(parts) - 2):  # fan: (0, k, k+1)
+                tris.append((first, first + k, first + k + 1))
+                face_of.append(n_faces)
+            n_faces += 1
+        elif key in _IGNORED or key.startswith("#"):
+            continue
+        else:
+            raise InputError(f"unknown OBJ statement '{key}' (expected v, vt, vn, f, o, g, s, mtllib, usemtl)",
+                             path, lineno)
+    if not P:
+        raise InputError("no vertices ('v' lines): is this an OBJ file?", path)
+    if not tris:
+        raise InputError("no faces ('f' lines): a skin needs triangles or polygons", path)
+    corners_a = np.asarray(corners, np.int64)
+    tri_c = np.asarray(tris, np.int64)
+    Pa = np.asarray(P, np.float32)
+    triangles = corners_a[tri_c, 0].astype(np.int32)
+    uv = np.zeros((len(triangles), 3, 2), np.float32)
+    if VT:
+        vt = np.asarray(VT, np.float32)[:, :2]
+        ci = corners_a[tri_c, 1]
+        uv = np.where((ci >= 0)[..., None], vt[np.maximum(ci, 0)], 0).astype(np.float32)
+    N = vertex_normals(Pa, triangles)
+    if VN:
+        vn = _unit(np.asarray(VN, np.float64))
+        has = corners_a[:, 2] >= 0
+        acc = np.zeros((len(Pa), 3), np.float64)
+        np.add.at(acc, corners_a[has, 0], vn[corners_a[has, 2]])
+        ok = np.linalg.norm(acc, axis=1) > 1e-12
+        N[ok] = _unit(acc[ok]).astype(np.float32)
+    return Mesh(P=Pa, N=N, triangles=triangles, uv=uv,
+                vertex_colour=np.asarray(C, np.float32) if C else None,
+                face=np.asarray(face_of, np.int32), path=str(path)).validate()
+
+
+def _corner(tok, nv, nvt, nvn, path, lineno):
+    fields = tok.split("/")
+    if len(fields) > 3 or not fields[0]:
+        raise InputError(f"bad face corner '{tok}': expected v, v/vt, v//vn or v/vt/vn", path, lineno)
+    out = []
+    for f, n, what in zip(fields + ["", ""], (nv, nvt, nvn), ("v", "vt", "vn")):
+        if f == "":
+            out.append(-1)
+            continue
+        try:
+            i = int(f)
+        except ValueError:
+            raise InputError(f"bad face corner '{tok}': '{f}' is not an integer index", path, lineno) from None
+        j = i - 1 if i > 0 else n + i  # negative: relative to the elements read so far
+        if i == 0 or not 0 <= j < n:
+            raise InputError(f"face corner '{tok}': {what} index {i} is out of range (1..{n} or -1..-{n} so far)",
+                             path, lineno)
+        out.append(j)
+    return tuple(out[:3])
+
+
+def write(path, mesh: Mesh) -> None:
+    """Write ``mesh`` as OBJ: every vertex (with its colour if any), per-corner UVs, unit normals,
+    faces ``v/vt/vn`` with ``vn`` = the vertex's index. Reading it back gives the same mesh."""
+    mesh.validate()
+    uv = mesh.uv.reshape(-1, 2)
+    uniq, inv = np.unique(uv, axis=0, return_inverse=True)
+    inv = inv.reshape(-1, 3) + 1
+    tri = mesh.triangles.astype(np.int64) + 1
+    lines = ["# hairpass OBJ", f"# {len(mesh.P)} vertices, {len(mesh.triangles)} triangles"]
+    if mesh.vertex_colour is not None:
+        lines += [f"v {p[0]!r} {p[1]!r} {p[2]!r} {c[0]!r} {c[1]!r} {c[2]!r}"
+                  for p, c in zip(mesh.P.tolist(), mesh.vertex_colour.tolist())]
+    else:
+        lines += [f"v {p[0]!r} {p[1]!r} {p[2]!r}" for p in mesh.P.tolist()]
+    lines += [f"vt {t[0]!r} {t[1]!r}" for t in uniq.tolist()]
+    lines += [f"vn {n[0]!r} {n[1]!r} {n[2]!r}" for n in mesh.N.tolist()]
+    lines += [f"f {a}/{ta}/{a} {b}/{tb}/{b} {c}/{tc}/{c}"
+              for (a, b, c), (ta, tb, tc) in zip(tri.tolist(), inv.tolist())]
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
