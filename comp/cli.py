@@ -1,0 +1,76 @@
+"""``hairpass comp``: run a graph file, or the Shake preset, over a frame range.
+
+    hairpass comp GRAPH.json -o comp.####.exr [--frames 1-24]
+    hairpass comp --preset shake -i out.####.exr -o comp.####.exr [--frames 1-24] [--save-graph graph.json]
+                  [--png comp.####.png] [--set bright_key.value=0.5]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+
+def add_arguments(p):
+    p.add_argument("graph", nargs="?", help="a graph file (JSON), or none with --preset")
+    p.add_argument("--preset", choices=["shake"], help="a built-in graph: shake = the thesis' Shake tree")
+    p.add_argument("-i", "--input", help="the passes EXR (pattern) the preset reads, e.g. out.####.exr")
+    p.add_argument("-o", "--output", help="EXR file or pattern for the output node (comp.####.exr)")
+    p.add_argument("--frames", help="frames: 1-24, 1-24x2, 7 or 1,5,9 (without: one still)")
+    p.add_argument("--png", help="also a PNG/JPEG preview per frame through --display (comp.####.png)")
+    p.add_argument("--display", default="sRGB", choices=["sRGB", "Rec.709", "ACES"], help="preview display")
+    p.add_argument("--lights", help="the preset's lights, comma separated (default: from the input's layers)")
+    p.add_argument("--save-graph", metavar="GRAPH.json", help="write the graph (after --set) to a file")
+    p.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                   help="change a parameter before running (VALUE is JSON, or a plain string)")
+    p.add_argument("--proxy", type=float, default=1.0, help="evaluate at this scale, in (0, 1]")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _apply_set(g, spec: str):
+    from .graph import GraphError
+
+    key, eq, raw = spec.partition("=")
+    node, dot, param = key.partition(".")
+    if not eq or not dot:
+        raise GraphError(f"--set '{spec}': write NODE.PARAM=VALUE, e.g. bright_key.value=0.5")
+    try:
+        value = json.loads(raw)
+    except json.JSONDecodeError:
+        value = raw
+    g[node].set(**{param: value})
+
+
+def run(args) -> int:
+    from hairpass.files import parse_frames
+
+    from . import batch, fileformat, presets
+    from .graph import GraphError
+
+    if bool(args.graph) == bool(args.preset):
+        raise GraphError("give a graph file or --preset shake (one of them)")
+    if args.preset:
+        if not args.input:
+            raise GraphError("--preset shake needs the passes to read: -i out.####.exr")
+        lights = [l for l in args.lights.split(",") if l] if args.lights else None
+        g = presets.shake(args.input, lights)
+    else:
+        if args.input or args.lights:
+            raise GraphError("-i and --lights are for --preset; a graph file names its own inputs")
+        g = fileformat.load(args.graph)
+    for s in args.set:
+        _apply_set(g, s)
+    g.check()
+    if args.save_graph:
+        fileformat.save(g, args.save_graph)
+    if args.output is None and args.png is None and not g.writes():
+        if args.save_graph:
+            return 0
+        raise GraphError("nothing to write: give -o comp.####.exr (or --png, or a graph with Write nodes)")
+    frames = parse_frames(args.frames) if args.frames else None
+    written = batch.run(g, frames, args.output, args.png, args.display, proxy=args.proxy,
+                        progress=not args.no_progress)
+    if getattr(args, "verbose", False):
+        for w in written:
+            print(w, file=sys.stderr)
+    return 0

@@ -1,0 +1,108 @@
+"""Graph files: declarative JSON. Loading parses data and checks it; it never runs code.
+
+```json
+{
+  "hairpass_comp": 1,
+  "output": "over",
+  "nodes": [
+    {"name": "read", "type": "Read", "params": {"file": "out.####.exr", "layers": []}, "inputs": {}},
+    {"name": "bright_key", "type": "Brightness", "params": {"value": 0.0, "mask_channel": "R"},
+     "inputs": {"in": "sum_key", "mask": "shadow_key"}}
+  ]
+}
+```
+Every parameter is written out (defaults too), nodes in the order they were added, so that
+``save`` → ``load`` → ``save`` gives the same bytes and the same hashes.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from hairpass.files import write_text
+
+from .graph import Graph, GraphError, node_type
+
+VERSION = 1
+
+
+def _jsonable(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+def to_dict(g: Graph) -> dict:
+    return {
+        "hairpass_comp": VERSION,
+        "output": g.output,
+        "nodes": [{"name": n.name, "type": n.type,
+                   "params": {p.name: _jsonable(n.values[p.name]) for p in n.params},
+                   "inputs": {k: n.inputs_from[k] for k in n.inputs if k in n.inputs_from}}
+                  for n in g.nodes.values()],
+    }
+
+
+def dumps(g: Graph) -> str:
+    return json.dumps(to_dict(g), indent=2) + "\n"
+
+
+def save(g: Graph, path) -> None:
+    """Write the graph as JSON (atomically)."""
+    write_text(path, dumps(g))
+
+
+def from_dict(d, path=None) -> Graph:
+    """A graph from parsed JSON, checked: unknown keys, types, parameters and inputs are errors."""
+    def err(msg):
+        return GraphError(msg, path)
+
+    if not isinstance(d, dict):
+        raise err("a graph file holds one JSON object")
+    unknown = set(d) - {"hairpass_comp", "output", "nodes"}
+    if unknown:
+        raise err(f"unknown key(s) {', '.join(sorted(unknown))}; a graph has hairpass_comp, output, nodes")
+    if d.get("hairpass_comp") != VERSION:
+        raise err(f"hairpass_comp is {d.get('hairpass_comp')!r}; this version reads graph files of version {VERSION}")
+    nodes = d.get("nodes")
+    if not isinstance(nodes, list):
+        raise err("'nodes' must be a list of node objects")
+    g = Graph()
+    for i, nd in enumerate(nodes):
+        if not isinstance(nd, dict) or not isinstance(nd.get("name"), str) or not isinstance(nd.get("type"), str):
+            raise err(f"node #{i + 1} must be an object with a string 'name' and 'type'")
+        extra = set(nd) - {"name", "type", "params", "inputs"}
+        if extra:
+            raise err(f"node '{nd['name']}': unknown key(s) {', '.join(sorted(extra))}")
+        params, inputs = nd.get("params", {}), nd.get("inputs", {})
+        if not isinstance(params, dict) or not isinstance(inputs, dict) \
+                or not all(isinstance(v, str) for v in inputs.values()):
+            raise err(f"node '{nd['name']}': 'params' must be an object and 'inputs' an object of node names")
+        try:
+            cls = node_type(nd["type"], f"node '{nd['name']}': ")
+            g.add(cls, nd["name"], inputs, **params)
+        except GraphError as e:
+            raise err(str(e)) from None
+    out = d.get("output")
+    if out is not None and not isinstance(out, str):
+        raise err("'output' must be a node name")
+    g.output = out
+    try:
+        g.check()
+    except GraphError as e:
+        raise err(str(e)) from None
+    return g
+
+
+def loads(text: str, path=None) -> Graph:
+    try:
+        d = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise GraphError(f"not JSON: {e.msg}", path, e.lineno) from None
+    return from_dict(d, path)
+
+
+def load(path) -> Graph:
+    path = Path(path)
+    if not path.is_file():
+        raise GraphError("no such graph file", path)
+    return loads(path.read_text(), path)

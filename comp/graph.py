@@ -1,0 +1,423 @@
+"""The node graph: nodes with named inputs and typed parameters, checking, and pull evaluation.
+
+Evaluation pulls from the output: a node asks its inputs for the region it needs, at the frame and
+proxy scale asked for. Every (node, request) has a content hash made of the node's type, its
+parameters, the request (frame, region, proxy), what its source is (a Read's file size and mtime)
+and its inputs' hashes. Results sit in a bounded LRU cache keyed by that hash, so after one value
+changes only the nodes downstream of it are computed again (Gaffer's hash-then-compute, minus the
+threads). Cached arrays are made read-only: a node never writes into its inputs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections import Counter, OrderedDict
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from hairpass.errors import InputError
+
+from .image import Box, Planes
+
+NODE_TYPES: dict[str, type["Node"]] = {}
+
+
+class GraphError(InputError):
+    """A graph that cannot run: a cycle, an unknown node type, a missing input, a bad parameter."""
+
+
+def register(cls):
+    """Class decorator: make a node type known by its class name (to files and ``Graph.add``)."""
+    NODE_TYPES[cls.__name__] = cls
+    return cls
+
+
+def node_type(name: str, where: str = "") -> type["Node"]:
+    from . import nodes  # noqa: F401  (registers every node type)
+
+    cls = NODE_TYPES.get(name)
+    if cls is None:
+        raise GraphError(f"{where}unknown node type '{name}'; known types: {', '.join(sorted(NODE_TYPES))}")
+    return cls
+
+
+# --- parameters -------------------------------------------------------------------------------
+
+_KINDS = {
+    "float": "a number",
+    "int": "an integer",
+    "bool": "true or false",
+    "str": "a string",
+    "rgb": "a number or three numbers (R, G, B)",
+    "vec3": "three numbers",
+    "box": "four integers (x0, y0, x1, y1)",
+    "strs": "a list of strings",
+}
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+@dataclass(frozen=True)
+class Param:
+    """One typed node parameter, documented once (the docs' tables are made from these)."""
+
+    name: str
+    kind: str
+    default: Any
+    doc: str
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple | None = None
+
+    def coerce(self, v, where: str):
+        """The canonical value (floats as float, triples as tuples) or a GraphError saying why not."""
+        bad = GraphError(f"{where}parameter '{self.name}' must be {self.describe()}, got {v!r}")
+        k = self.kind
+        if k == "float":
+            if not _number(v):
+                raise bad
+            v = float(v)
+        elif k == "int":
+            if not isinstance(v, int) or isinstance(v, bool):
+                raise bad
+        elif k == "bool":
+            if not isinstance(v, bool):
+                raise bad
+        elif k == "str":
+            if not isinstance(v, str) or (self.choices and v not in self.choices):
+                raise bad
+        elif k == "rgb":
+            if _number(v):
+                v = (float(v),) * 3
+            elif isinstance(v, (list, tuple)) and len(v) == 3 and all(_number(x) for x in v):
+                v = tuple(float(x) for x in v)
+            else:
+                raise bad
+        elif k == "vec3":
+            if not (isinstance(v, (list, tuple)) and len(v) == 3 and all(_number(x) for x in v)):
+                raise bad
+            v = tuple(float(x) for x in v)
+        elif k == "box":
+            if not (isinstance(v, (list, tuple)) and len(v) == 4
+                    and all(isinstance(x, int) and not isinstance(x, bool) for x in v)):
+                raise bad
+            v = tuple(v)
+        elif k == "strs":
+            if isinstance(v, str) or not isinstance(v, (list, tuple)) or not all(isinstance(x, str) for x in v):
+                raise bad
+            v = tuple(v)
+        else:  # pragma: no cover - a node type's own mistake
+            raise TypeError(f"unknown parameter kind {k}")
+        values = v if isinstance(v, tuple) and k in ("rgb", "vec3") else (v,)
+        if k in ("float", "int", "rgb") and any(
+                (self.lo is not None and x < self.lo) or (self.hi is not None and x > self.hi) for x in values):
+            raise bad
+        return v
+
+    def describe(self) -> str:
+        s = _KINDS[self.kind]
+        if self.choices:
+            s += " among " + ", ".join(repr(c) for c in self.choices)
+        if self.lo is not None or self.hi is not None:
+            s += f" in [{'-inf' if self.lo is None else self.lo}, {'inf' if self.hi is None else self.hi}]"
+        return s
+
+
+# --- requests and nodes -----------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Request:
+    """What is pulled from a node: a frame (None: a still), a region at proxy scale (None: all)."""
+
+    frame: int | None = None
+    box: Box | None = None
+    proxy: float = 1.0
+
+    def key(self):
+        return [self.frame, list(self.box) if self.box else None, self.proxy]
+
+
+class Node:
+    """A node type: subclasses declare ``inputs``, ``optional`` inputs, ``params`` and ``compute``.
+
+    An instance is one node of a graph: its ``name``, its ``params`` (name -> canonical value) and its
+    ``inputs`` (input name -> the name of the node that feeds it).
+    """
+
+    inputs: ClassVar[tuple[str, ...]] = ("in",)
+    optional: ClassVar[tuple[str, ...]] = ()
+    params: ClassVar[tuple[Param, ...]] = ()
+    cacheable: ClassVar[bool] = True
+
+    def __init__(self, name: str | None = None, inputs: dict | None = None, **params):
+        self.name = name
+        self.inputs_from: dict[str, str] = {}
+        self.values: dict[str, Any] = {p.name: p.default for p in self.params}
+        self.set(**params)
+        for k, v in (inputs or {}).items():
+            self.connect(k, v)
+
+    @property
+    def type(self) -> str:
+        return type(self).__name__
+
+    def where(self) -> str:
+        return f"node '{self.name}' ({self.type}): "
+
+    def set(self, **params) -> "Node":
+        """Set parameters, checked against their declarations."""
+        decl = {p.name: p for p in self.params}
+        for k, v in params.items():
+            if k not in decl:
+                raise GraphError(f"{self.where()}no parameter '{k}'; it has: {', '.join(decl) or 'none'}")
+            self.values[k] = decl[k].coerce(v, self.where())
+        return self
+
+    def connect(self, input: str, source) -> "Node":
+        if input not in self.inputs:
+            raise GraphError(f"{self.where()}no input '{input}'; it has: {', '.join(self.inputs) or 'none'}")
+        self.inputs_from[input] = source if isinstance(source, str) else source.name
+        return self
+
+    def __getitem__(self, k):
+        return self.values[k]
+
+    def apply(self, frame: int | None = None, **inputs: Planes) -> Planes:
+        """This node on in-memory streams, outside any graph (``in_=`` for the input ``in``)."""
+        given = {k.rstrip("_"): v for k, v in inputs.items()}
+        for k in self.inputs:
+            if k not in given and k not in self.optional:
+                raise GraphError(f"{self.where()}input '{k}' is not given")
+        return self.compute(Request(frame), {k: given.get(k) for k in self.inputs})
+
+    # --- what subclasses provide ---
+    def request(self, input: str, req: Request) -> Request:
+        """What this node pulls from ``input`` to answer ``req`` (default: the same)."""
+        return req
+
+    def source_key(self, req: Request) -> str:
+        """Anything outside the graph that the result depends on (a file's size and mtime)."""
+        return ""
+
+    def compute(self, req: Request, inputs: dict[str, Planes | None]) -> Planes:
+        raise NotImplementedError
+
+    # --- helpers for subclasses ---
+    def same_size(self, *planes: Planes | None) -> None:
+        ps = [p for p in planes if p is not None]
+        for p in ps[1:]:
+            if p.format != ps[0].format or p.box != ps[0].box:
+                raise GraphError(f"{self.where()}inputs differ in size ({ps[0].format[0]}×{ps[0].format[1]} "
+                                 f"and {p.format[0]}×{p.format[1]}); Resize or Crop one of them")
+
+
+# --- the cache --------------------------------------------------------------------------------
+
+class Cache:
+    """A least-recently-used map from content hash to result, bounded in bytes."""
+
+    def __init__(self, max_bytes: int = 2 << 30):
+        self.max_bytes = max_bytes
+        self._d: OrderedDict[str, tuple[Planes, int]] = OrderedDict()
+        self.bytes = 0
+        self.hits = 0
+        self.misses = 0
+
+    def get(self, key: str) -> Planes | None:
+        e = self._d.get(key)
+        if e is None:
+            self.misses += 1
+            return None
+        self._d.move_to_end(key)
+        self.hits += 1
+        return e[0]
+
+    def put(self, key: str, value: Planes, nbytes: int) -> None:
+        if key in self._d or nbytes > self.max_bytes:
+            return
+        for a in value.layers.values():
+            a.flags.writeable = False
+        self._d[key] = (value, nbytes)
+        self.bytes += nbytes
+        while self.bytes > self.max_bytes:
+            _, (_, n) = self._d.popitem(last=False)
+            self.bytes -= n
+
+    def clear(self) -> None:
+        self._d.clear()
+        self.bytes = 0
+
+    def __len__(self):
+        return len(self._d)
+
+
+# --- the graph --------------------------------------------------------------------------------
+
+class Graph:
+    """Named nodes and the name of the output node. Build with :meth:`add`; run with :meth:`evaluate`."""
+
+    def __init__(self, cache: Cache | None = None):
+        self.nodes: dict[str, Node] = {}
+        self.output: str | None = None
+        self.cache = cache if cache is not None else Cache()
+        self.computed: Counter = Counter()  # node name -> times computed (not served by the cache)
+
+    def add(self, node, name: str | None = None, inputs: dict | None = None, **params) -> Node:
+        """Add a node: an instance, a Node subclass or a type name, with its inputs and parameters.
+
+        Returns the node (its ``name`` is made unique from the type when not given). The last node
+        added becomes the output unless :attr:`output` is set.
+        """
+        if isinstance(node, str):
+            node = node_type(node)
+        if isinstance(node, type):
+            node = node(name, inputs, **params)
+        else:
+            if name is not None:
+                node.name = name
+            node.set(**params)
+            for k, v in (inputs or {}).items():
+                node.connect(k, v)
+        if node.name is None:
+            i = 1
+            while f"{node.type.lower()}{i}" in self.nodes:
+                i += 1
+            node.name = f"{node.type.lower()}{i}"
+        if node.name in self.nodes:
+            raise GraphError(f"{node.where()}the graph already has a node of that name")
+        self.nodes[node.name] = node
+        self.output = node.name
+        return node
+
+    def insert(self, node, after: str, input: str = "in", **kw) -> Node:
+        """Add ``node`` fed by ``after`` and make every node that read ``after`` read it instead.
+
+        (How a Relight or a Grade goes between the Read and the tree of a preset.) The output stays.
+        """
+        output = self.output
+        consumers = [(n, k) for n in self.nodes.values() for k, src in n.inputs_from.items() if src == after]
+        new = self.add(node, inputs={input: after}, **kw)
+        for n, k in consumers:
+            n.inputs_from[k] = new.name
+        self.output = new.name if output == after else output
+        return new
+
+    def writes(self) -> list[str]:
+        """The Write nodes, in the order they were added."""
+        return [n.name for n in self.nodes.values() if type(n).__name__ == "Write"]
+
+    def __getitem__(self, name: str) -> Node:
+        try:
+            return self.nodes[name]
+        except KeyError:
+            raise GraphError(f"no node '{name}' in the graph") from None
+
+    def check(self, output: str | None = None) -> list[str]:
+        """Check the graph feeding ``output`` (default: the graph's output, else every node).
+
+        Raises GraphError naming the node for an unknown parameter, a bad value, a missing or dangling
+        input, or a cycle. Returns the nodes in evaluation order (inputs first).
+        """
+        roots = [output or self.output] if (output or self.output) else list(self.nodes)
+        for r in roots:
+            if r not in self.nodes:
+                raise GraphError(f"the output node '{r}' is not in the graph")
+        order: list[str] = []
+        state: dict[str, int] = {}  # 1 on the path being walked, 2 done
+
+        def visit(name, path):
+            if state.get(name) == 2:
+                return
+            if state.get(name) == 1:
+                cycle = path[path.index(name):] + [name]
+                raise GraphError(f"node '{name}': the graph has a cycle: {' -> '.join(cycle)}")
+            node = self.nodes[name]
+            state[name] = 1
+            for p in node.params:
+                node.values[p.name] = p.coerce(node.values.get(p.name, p.default), node.where())
+            for inp in node.inputs:
+                src = node.inputs_from.get(inp)
+                if src is None:
+                    if inp not in node.optional:
+                        raise GraphError(f"{node.where()}input '{inp}' is not connected")
+                    continue
+                if src not in self.nodes:
+                    raise GraphError(f"{node.where()}input '{inp}' comes from '{src}', which is not in the graph")
+                visit(src, path + [name])
+            state[name] = 2
+            order.append(name)
+
+        for r in roots:
+            visit(r, [])
+        return order
+
+    # --- hashing and evaluation ---
+    def _request(self, roi, proxy) -> Request:
+        box = None
+        if roi is not None:
+            x0, y0, x1, y1 = roi
+            box = (math.floor(x0 * proxy), math.floor(y0 * proxy), math.ceil(x1 * proxy), math.ceil(y1 * proxy))
+        return Request(None, box, float(proxy))
+
+    def hash(self, name: str | None = None, frame: int | None = None, roi=None, proxy: float = 1.0) -> str:
+        """The content hash of a node's result for that frame, region (full-size pixels) and proxy."""
+        name = name or self.output
+        self.check(name)
+        req = self._request(roi, proxy)
+        return self._hash(name, Request(frame, req.box, req.proxy), {})
+
+    def _hash(self, name: str, req: Request, memo: dict) -> str:
+        k = (name, req)
+        if k in memo:
+            return memo[k]
+        node = self.nodes[name]
+        h = hashlib.sha256()
+        h.update(json.dumps([node.type, [[p.name, node.values[p.name]] for p in node.params],
+                             req.key(), node.source_key(req)]).encode())
+        for inp in node.inputs:
+            src = node.inputs_from.get(inp)
+            if src is not None:
+                h.update(inp.encode() + b"\0" + self._hash(src, node.request(inp, req), memo).encode())
+        memo[k] = h.hexdigest()
+        return memo[k]
+
+    def evaluate(self, name: str | None = None, frame: int | None = None, roi=None,
+                 proxy: float = 1.0) -> Planes:
+        """Pull a node's result (default: the output node).
+
+        ``roi``: (x0, y0, x1, y1) in full-size pixels, row 0 at the top; ``proxy``: a scale in (0, 1]
+        for a quick look (spatial parameters scale with it).
+        """
+        name = name or self.output
+        if not (0 < proxy <= 1):
+            raise GraphError(f"proxy {proxy} must be in (0, 1]")
+        self.check(name)
+        req = self._request(roi, proxy)
+        return self._pull(name, Request(frame, req.box, req.proxy), {}, {})
+
+    def _pull(self, name: str, req: Request, hashes: dict, memo: dict) -> Planes:
+        key = self._hash(name, req, hashes)
+        if key in memo:
+            return memo[key]
+        node = self.nodes[name]
+        out = self.cache.get(key) if node.cacheable else None
+        if out is None:
+            inputs = {}
+            for inp in node.inputs:
+                src = node.inputs_from.get(inp)
+                inputs[inp] = None if src is None else self._pull(src, node.request(inp, req), hashes, memo)
+            out = node.compute(req, inputs)
+            self.computed[name] += 1
+            if node.cacheable:
+                self.cache.put(key, out, out.nbytes_new(inputs.values()))
+        memo[key] = out
+        return out
+
+    def __eq__(self, other):
+        from .fileformat import to_dict
+
+        return isinstance(other, Graph) and to_dict(self) == to_dict(other)

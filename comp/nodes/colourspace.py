@@ -1,0 +1,45 @@
+"""ColourSpace (linear primaries, colour-science) and DisplayTransform (sRGB, Rec.709, ACES view)."""
+
+from __future__ import annotations
+
+from .. import colour
+from ..graph import Node, Param, register
+from ..image import premultiply, unpremultiply
+
+
+@register
+class ColourSpace(Node):
+    """Linear RGB from `src` to `dst` primaries (3×3 matrix, Bradford white adaptation); alpha untouched.
+
+    A matrix commutes with premultiplication, so premultiplied input is fine.
+    """
+
+    params = (
+        Param("src", "str", "Rec.709", "input primaries (linear)", choices=colour.SPACES),
+        Param("dst", "str", "ACEScg", "output primaries (linear)", choices=colour.SPACES),
+    )
+
+    def compute(self, req, inputs):
+        p = inputs["in"]
+        out = p.rgba.copy()
+        out[..., :3] = colour.convert(p.rgba[..., :3], self["src"], self["dst"])
+        return p.with_rgba(out)
+
+
+@register
+class DisplayTransform(Node):
+    """Scene-linear to display code values: sRGB or BT.709 encoding (not clamped), or an ACES view
+    through OpenColorIO's built-in config. Alpha is never touched."""
+
+    params = (
+        Param("display", "str", "sRGB", "the display encoding", choices=colour.DISPLAYS),
+        Param("src", "str", "Rec.709", "primaries of the linear input", choices=colour.SPACES),
+        Param("view", "str", colour.ACES_VIEW, "OpenColorIO view for display ACES"),
+        Param("unpremultiply", "bool", False, "transform the unpremultiplied colour, then premultiply again"),
+    )
+
+    def compute(self, req, inputs):
+        p = inputs["in"]
+        rgba = unpremultiply(p.rgba) if self["unpremultiply"] else p.rgba.copy()
+        rgba[..., :3] = colour.display(rgba[..., :3], self["display"], self["src"], self["view"])
+        return p.with_rgba(premultiply(rgba) if self["unpremultiply"] else rgba)

@@ -1,0 +1,29 @@
+"""Constant: a picture of one colour."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..graph import Node, Param, register
+from ..image import Planes, full_box
+from .io import proxy_format
+
+
+@register
+class Constant(Node):
+    """Every pixel (R, G, B, A) = (`colour`, `alpha`), taken as already premultiplied."""
+
+    inputs = ()
+    params = (
+        Param("colour", "rgb", (0.0, 0.0, 0.0), "R, G, B (premultiplied)"),
+        Param("alpha", "float", 1.0, "A"),
+        Param("width", "int", 1920, "picture width, pixels", lo=1),
+        Param("height", "int", 1080, "picture height, pixels", lo=1),
+    )
+
+    def compute(self, req, inputs):
+        fmt = proxy_format((self["width"], self["height"]), req.proxy)
+        box = full_box(fmt) if req.box is None else req.box
+        h, w = box[3] - box[1], box[2] - box[0]
+        px = np.array(self["colour"] + (self["alpha"],), np.float32)
+        return Planes({"": np.broadcast_to(px, (h, w, 4)).copy()}, fmt, box)

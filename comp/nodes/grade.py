@@ -1,0 +1,39 @@
+"""Grade: gain, offset, gamma and saturation per channel, on unpremultiplied colour."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..graph import Node, Param, register
+from ..image import luminance, premultiply, unpremultiply
+
+
+@register
+class Grade(Node):
+    """c₁ = c·gain + offset; c₂ = c₁^(1/gamma) where c₁ > 0 (else c₁); out = Y + saturation·(c₂ − Y).
+
+    Y is the Rec.709 luminance of c₂. With `premultiplied`, the colour is divided by alpha first and
+    multiplied back after, so the grade does not darken soft edges.
+    """
+
+    params = (
+        Param("gain", "rgb", (1.0, 1.0, 1.0), "multiplier per channel"),
+        Param("offset", "rgb", (0.0, 0.0, 0.0), "added per channel after the gain"),
+        Param("gamma", "rgb", (1.0, 1.0, 1.0), "gamma per channel (c^(1/gamma))", lo=1e-3),
+        Param("saturation", "rgb", (1.0, 1.0, 1.0), "saturation per channel (0 grey, 1 unchanged)", lo=0.0),
+        Param("premultiplied", "bool", True, "the input is premultiplied: grade the unpremultiplied colour"),
+    )
+
+    def compute(self, req, inputs):
+        p = inputs["in"]
+        rgba = unpremultiply(p.rgba) if self["premultiplied"] else p.rgba.copy()
+        c = rgba[..., :3] * np.float32(self["gain"]) + np.float32(self["offset"])
+        g = np.float32(self["gamma"])
+        if np.any(g != 1.0):
+            c = np.where(c > 0, np.power(np.maximum(c, 0), 1.0 / g), c)
+        s = np.float32(self["saturation"])
+        if np.any(s != 1.0):
+            y = luminance(c)[..., None]
+            c = y + s * (c - y)
+        rgba[..., :3] = c
+        return p.with_rgba(premultiply(rgba) if self["premultiplied"] else rgba)

@@ -1,0 +1,110 @@
+"""Relight: Kajiya-Kay diffuse and specular recomputed in the composite from the data layers.
+
+The renderer writes ``tangent``, ``position``, ``normal`` (the skin normal at the hair's root) and
+``v``, premultiplied with the same weights as every pass. Relight divides them by A, shades each pixel
+with the shading engineer's numpy twins of the GLSL (:func:`hairpass.shading.shade_hair`, the same
+maths the renderer runs) for the light and lobe settings given, and writes the result back,
+premultiplied, as ``diffuse_<light>`` and ``specular_<light>``: the rest of the tree (the Shake
+preset) then composites the moved light as if it had been rendered. Exact where one fragment covers
+a pixel and the per-hair shift jitter (`random_shift`) and maps are off; approximate where several
+hairs mix (their averaged tangent is shaded once).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..graph import GraphError, Node, Param, register
+
+_NEEDED = ("tangent", "position", "normal")
+
+
+def _shading_defaults():
+    from hairpass.shading import Shading
+
+    return Shading()
+
+
+def _default(name):
+    try:
+        return float(getattr(_shading_defaults(), name))
+    except Exception:  # the shading module could not load: keep the file format usable
+        return {"kd": 1.0, "ks": 0.35, "primary_exponent": 120.0, "primary_shift": 0.1,
+                "secondary_ks": 0.2, "secondary_exponent": 24.0, "secondary_shift": -0.15}[name]
+
+
+@register
+class Relight(Node):
+    """The light `light` re-shaded from the tangent/position/normal layers; its passes replaced."""
+
+    params = (
+        Param("light", "str", "key", "the light whose diffuse_/specular_ layers are written"),
+        Param("type", "str", "distant", "light type", choices=("distant", "spot")),
+        Param("direction", "vec3", (-0.4, -1.0, -0.3), "the direction the light travels (world)"),
+        Param("position", "vec3", (0.0, 5.0, 0.0), "spot light position (world)"),
+        Param("cone_angle", "float", 40.0, "spot cone, degrees", lo=0.0, hi=180.0),
+        Param("penumbra", "float", 5.0, "spot penumbra, degrees", lo=0.0),
+        Param("intensity", "float", 1.0, "light intensity", lo=0.0),
+        Param("colour", "rgb", (1.0, 1.0, 1.0), "light colour", lo=0.0),
+        Param("kd", "float", _default("kd"), "diffuse weight", lo=0.0),
+        Param("ks", "float", _default("ks"), "primary specular strength", lo=0.0),
+        Param("primary_exponent", "float", _default("primary_exponent"), "primary lobe exponent", lo=1.0),
+        Param("primary_shift", "float", _default("primary_shift"), "primary tangent shift", lo=-2.0, hi=2.0),
+        Param("secondary_ks", "float", _default("secondary_ks"), "secondary specular strength", lo=0.0),
+        Param("secondary_exponent", "float", _default("secondary_exponent"), "secondary lobe exponent", lo=1.0),
+        Param("secondary_shift", "float", _default("secondary_shift"), "secondary tangent shift", lo=-2.0, hi=2.0),
+        Param("eye", "vec3", (0.0, 0.5, 4.0), "camera position (world), used when the file does not say"),
+    )
+
+    def eye(self, meta) -> np.ndarray:
+        for k in ("camera_position", "hp_eye", "eye"):
+            if k in meta:
+                return np.asarray(meta[k], np.float32).reshape(3)
+        return np.asarray(self["eye"], np.float32)
+
+    def compute(self, req, inputs):
+        from types import SimpleNamespace
+
+        from hairpass import shading
+
+        p = inputs["in"]
+        missing = [k for k in _NEEDED if k not in p.layers]
+        if missing:
+            raise GraphError(f"{self.where()}the input has no {', '.join(missing)} layer: render with "
+                             f"[render] layers = [\"tangent\", \"position\", \"normal\", \"v\"]")
+        a = p.rgba[..., 3:4]
+        covered = a[..., 0] > 0
+        inv = np.where(a > 0, 1.0 / np.where(a > 0, a, 1.0), 0.0).astype(np.float32)
+        h, w = p.size
+        diffuse = np.zeros((h, w, 3), np.float32)
+        specular = np.zeros((h, w, 3), np.float32)
+        n = int(covered.sum())
+        if n:
+            def unit(x):
+                x = x[covered]
+                ln = np.linalg.norm(x, axis=-1, keepdims=True)
+                return np.where(ln > 0, x / np.where(ln > 0, ln, 1), 0).astype(np.float32)
+
+            P = (p.layers["position"] * inv)[covered]
+            T, S = unit(p.layers["tangent"]), unit(p.layers["normal"])
+            E = self.eye(p.meta) - P
+            E /= np.linalg.norm(E, axis=-1, keepdims=True)
+            v = (p.layers["v"][..., 0] * inv[..., 0])[covered] if "v" in p.layers else np.zeros(n, np.float32)
+            colour = (p.layers["colour"] * inv)[covered] if "colour" in p.layers else np.ones((n, 3), np.float32)
+            zeros3 = np.zeros((n, 3), np.float32)
+            sample = shading.HairSample(P=P, T=T, E=E.astype(np.float32), S=S, v=v, uv=np.zeros((n, 2), np.float32),
+                                        rand=np.full(n, 0.5, np.float32), root_colour=zeros3, tip_colour=zeros3)
+            light = SimpleNamespace(name=self["light"], type=self["type"],
+                                    direction=np.asarray(self["direction"], np.float32),
+                                    position=np.asarray(self["position"], np.float32),
+                                    cone_angle=self["cone_angle"], penumbra=self["penumbra"],
+                                    intensity=self["intensity"], colour=np.asarray(self["colour"], np.float32))
+            sh = shading.Shading(kd=self["kd"], ks=self["ks"], primary_exponent=self["primary_exponent"],
+                                 primary_shift=self["primary_shift"], secondary_ks=self["secondary_ks"],
+                                 secondary_exponent=self["secondary_exponent"],
+                                 secondary_shift=self["secondary_shift"], random_shift=0.0, shift_map_scale=0.0)
+            d, s = shading.shade_hair(sample, light, sh, None, colour=colour)
+            diffuse[covered] = d * a[covered]
+            specular[covered] = s * a[covered]
+        name = self["light"]
+        return p.with_layers({f"diffuse_{name}": diffuse, f"specular_{name}": specular})

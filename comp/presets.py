@@ -1,0 +1,123 @@
+"""Presets: ready-made graphs. ``shake`` is the thesis' Shake tree (§6.5, Fig. 6.2), over hairpass passes.
+
+Per light l, on unpremultiplied passes (each divided by the beauty's A where A > 0):
+
+    lit_l = (diffuse_l × colour + specular_l) × (1 − shadow_l)      Multiply, Add, Brightness(value 0, mask shadow_l)
+
+    hair  = premultiply(Σ_l lit_l) by A
+    skin  = Σ_l skin_l × (1 − skin_shadow_l)                         (skin_<light> layers, premultiplied by skin.A)
+          | skin.RGB × (1 − mean_l skin_shadow_l)                    (when the file has only the lit skin)
+    out   = hair Over skin
+
+With every value at its default this is the renderer's own beauty over the shadowed skin: exactly where
+one hair fragment covers a pixel, and within the tolerance measured in tests/test_comp_presets.py
+where several blend (the renderer shades each fragment with its own visibility; the comp has only
+their weighted means).
+"""
+
+from __future__ import annotations
+
+import glob
+import re
+from pathlib import Path
+
+from hairpass.exr import layer_names
+from hairpass.files import has_pattern
+
+from .graph import Graph, GraphError
+from .nodes.shuffle import layer
+
+
+def first_file(pattern) -> Path | None:
+    """An existing file matching a frame pattern (the lowest frame), or the plain file if it exists."""
+    s = str(pattern)
+    if not has_pattern(s):
+        return Path(s) if Path(s).is_file() else None
+    g = re.sub(r"%0?\d*d", "*", re.sub(r"#+", "*", glob.escape(s).replace("[#]", "#")))
+    hits = sorted(glob.glob(g))
+    return Path(hits[0]) if hits else None
+
+
+def discover(path) -> tuple[list[str], str]:
+    """(lights, skin mode) from an EXR's layer names: lights from ``diffuse_<light>``; skin mode
+    ``lights`` (skin_<light> for every light), ``mean`` (only ``skin``) or ``none``."""
+    layers = {c.rpartition(".")[0] for c in layer_names(path)}
+    lights = sorted(l[len("diffuse_"):] for l in layers if l.startswith("diffuse_"))
+    if all(f"skin_{l}" in layers for l in lights) and lights:
+        skin = "lights"
+    elif "skin" in layers:
+        skin = "mean"
+    else:
+        skin = "none"
+    return lights, skin
+
+
+def _sum(g: Graph, names: list[str], prefix: str) -> str:
+    """Add the RGB of ``names`` (alpha from the first), as a chain of Add nodes."""
+    acc = names[0]
+    for i, n in enumerate(names[1:], 2):
+        acc = g.add("Add", f"{prefix}_sum{i}", {"fg": n, "bg": acc}, channels="rgb").name
+    return acc
+
+
+def shake(input_pattern, lights: list[str] | None = None, skin: str | None = None) -> Graph:
+    """The Shake tree over the passes in ``input_pattern`` (``out.####.exr``).
+
+    ``lights`` and ``skin`` ("lights", "mean", "none") are read from the first input file's layer
+    names when not given. Node names: ``read``, ``colour``, per light ``diffuse_<l>``, ``specular_<l>``,
+    ``shadow_<l>`` (shuffles) and their ``*_un`` unpremultiplies, ``diffuse_colour_<l>`` (Multiply),
+    ``light_<l>`` (Add), ``bright_<l>`` (the Brightness masked by the shadow), ``hair`` (Premultiply),
+    ``skin_bright_<l>`` (or ``skin_bright``) for the skin, and ``over`` (the output).
+    """
+    if lights is None or skin is None:
+        f = first_file(input_pattern)
+        if f is None:
+            raise GraphError(f"no file matches '{input_pattern}' to find the lights in; "
+                             f"render it first or give the lights (--lights key,fill)")
+        found, found_skin = discover(f)
+        lights = found if lights is None else lights
+        skin = found_skin if skin is None else skin
+    if not lights:
+        raise GraphError(f"'{input_pattern}' has no diffuse_<light> layers: is it a hairpass render?")
+    if skin not in ("lights", "mean", "none"):
+        raise GraphError(f"skin mode '{skin}' must be lights, mean or none")
+    g = Graph()
+    g.add("Read", "read", file=str(input_pattern))
+    g.add("Shuffle", "colour", {"in": "read"}, **layer("read", "colour"))
+    g.add("Unpremultiply", "colour_un", {"in": "colour"})
+    lit = []
+    for l in lights:
+        for p, src in (("diffuse", f"diffuse_{l}"), ("specular", f"specular_{l}"), ("shadow", f"shadow_{l}.Y")):
+            g.add("Shuffle", f"{p}_{l}", {"in": "read"}, **layer("read", src))
+            g.add("Unpremultiply", f"{p}_{l}_un", {"in": f"{p}_{l}"})
+        g.add("Multiply", f"diffuse_colour_{l}", {"fg": "colour_un", "bg": f"diffuse_{l}_un"}, channels="rgb")
+        g.add("Add", f"light_{l}", {"fg": f"specular_{l}_un", "bg": f"diffuse_colour_{l}"}, channels="rgb")
+        # the thesis: "the shadow pass is used as a mask for the brightness" (value 0 = full shadow)
+        g.add("Brightness", f"bright_{l}", {"in": f"light_{l}", "mask": f"shadow_{l}_un"},
+              value=0.0, mask_channel="R")
+        lit.append(f"bright_{l}")
+    g.add("Premultiply", "hair", {"in": _sum(g, lit, "hair")})
+    if skin == "none":
+        g.output = "hair"
+        return g
+    if skin == "lights":
+        parts = []
+        for l in lights:
+            g.add("Shuffle", f"skin_{l}", {"in": "read"}, **layer("read", f"skin_{l}", alpha="skin.A"))
+            g.add("Shuffle", f"skin_shadow_{l}", {"in": "read"}, **layer("read", f"skin_shadow_{l}.Y", "skin.A"))
+            g.add("Brightness", f"skin_bright_{l}", {"in": f"skin_{l}", "mask": f"skin_shadow_{l}"},
+                  value=0.0, mask_channel="R")
+            parts.append(f"skin_bright_{l}")
+        skin_out = _sum(g, parts, "skin")
+    else:
+        g.add("Shuffle", "skin_lit", {"in": "read"}, red="skin.R", green="skin.G", blue="skin.B", alpha="skin.A")
+        shadows = []
+        for l in lights:
+            g.add("Shuffle", f"skin_shadow_{l}", {"in": "read"}, **layer("read", f"skin_shadow_{l}.Y", "skin.A"))
+            shadows.append(f"skin_shadow_{l}")
+        g.add("Brightness", "skin_shadow_mean", {"in": _sum(g, shadows, "skin_shadow")}, value=1.0 / len(lights))
+        g.add("Brightness", "skin_bright", {"in": "skin_lit", "mask": "skin_shadow_mean"},
+              value=0.0, mask_channel="R")
+        skin_out = "skin_bright"
+    g.add("Over", "over", {"fg": "hair", "bg": skin_out})
+    return g
