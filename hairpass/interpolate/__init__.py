@@ -24,6 +24,7 @@ Options (``InterpolateOptions``), every one documented once here:
 | lod_detail | float or None | None | RunProgram's detail: pixel area of the bound (one f for all: target × detail / hairs) |
 | lod_band | float | 0.1 | rank width over which hairs near the cut thin out |
 | params | bool | False | parameter-space interpolation (§5.4): interpolate groom parameters, grow each hair |
+| guard | bool | True | append the control file's guard hairs (off where they are written inline elsewhere) |
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ class InterpolateOptions:
     lod_detail: float | None = None
     lod_band: float = 0.1
     params: bool = False
+    guard: bool = True
 
     def check(self) -> "InterpolateOptions":
         def bad(name, value, want):
@@ -157,7 +159,7 @@ def iter_interpolate(ch: ControlHairs, options: InterpolateOptions | None = None
         yield Hairs(P=P, width=width, colour=f["colour"], opacity=f["opacity"],
                     surface_normal=f["surface_normal"], surface_uv=f["surface_uv"],
                     triangle_id=ch.triangle_id[tri], rand=f["rand"])
-    if ch.guard is not None and len(ch.guard):
+    if o.guard and ch.guard is not None and len(ch.guard):
         yield ch.guard
 
 

@@ -1,0 +1,128 @@
+"""The ``gerrycurl`` command (thesis §5.3): control hairs in, RIB Curves out.
+
+``gerrycurl f controlHairs.xml [options]``  RIB on standard output (ASCII; ``--binary``, ``--gzip``).
+``gerrycurl``  RenderMan's RunProgram procedural: for each line ``detail datablock`` on standard input
+(the datablock being the control file's name, optionally followed by the same options, e.g.
+``controlHairs.xml --hairs-per-pixel 4``) answer with RIB and then one byte ``\\377``, flushed; loop
+until end of input. An error is reported on standard error and answered with an empty (but well
+formed) RIB block and ``\\377``, so the renderer's stream never breaks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import logging
+import os
+import shlex
+import sys
+
+from .errors import HairpassError
+
+END = b"\377"
+log = logging.getLogger("gerrycurl")
+
+
+def _parser() -> argparse.ArgumentParser:
+    from .interpolate.cli import add_mode_arguments
+
+    p = argparse.ArgumentParser(prog="gerrycurl", description=__doc__.split("\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("mode", nargs="?", choices=["f"], help="f: read FILE, write RIB to stdout")
+    p.add_argument("file", nargs="?", help="control-hair file (.xml or compact)")
+    p.add_argument("--binary", action="store_true", help="RIB binary encoding")
+    p.add_argument("--gzip", action="store_true", help="gzip the RIB stream (f mode)")
+    p.add_argument("-v", "--verbose", action="store_true")
+    add_mode_arguments(p)
+    return p
+
+
+class _Cache:
+    """The last control file read, kept while its size and mtime stay the same (one per frame)."""
+
+    def __init__(self):
+        self.key = None
+        self.ch = None
+
+    def get(self, path):
+        from . import controlfile
+
+        from .errors import InputError
+
+        if not os.path.isfile(path):
+            raise InputError("no such control-hair file", path)
+        st = os.stat(path)
+        key = (os.path.abspath(path), st.st_size, st.st_mtime_ns)
+        if key != self.key:
+            self.ch, self.key = controlfile.read(path), key
+        return self.ch
+
+
+def emit(out, ch, args, detail: float | None = None, archive: bool = False) -> int:
+    from . import rib
+    from .interpolate import iter_interpolate
+    from .interpolate.cli import options_from_args
+
+    options = options_from_args(args, lod_detail=detail if args.hairs_per_pixel else None)
+    return rib.write_stream(out, iter_interpolate(ch, options), binary=args.binary, archive=archive)
+
+
+def run_program(stdin, stdout, base_args, parser) -> int:
+    """Answer RunProgram requests until end of input; returns the number of failed requests."""
+    cache = _Cache()
+    failed = 0
+    for raw in stdin:
+        line = raw.decode("utf-8", "replace").strip()
+        if not line:
+            continue
+        try:
+            detail_text, _, block = line.partition(" ")
+            detail = float(detail_text)
+            words = shlex.split(block)
+            if not words:
+                raise HairpassError("the datablock is empty: give the control-hair file's name")
+            args = parser.parse_args(["f", words[0], *words[1:]], namespace=argparse.Namespace(**vars(base_args)))
+            emit(stdout, cache.get(args.file), args, detail=detail)
+        except (HairpassError, OSError, ValueError, SystemExit) as e:
+            failed += 1
+            msg = str(e) if not isinstance(e, SystemExit) else f"bad options in '{line}'"
+            print(f"gerrycurl: error: {msg}", file=sys.stderr, flush=True)
+            stdout.write(b"AttributeBegin\nAttributeEnd\n")
+        stdout.write(END)
+        stdout.flush()
+    return failed
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="gerrycurl: %(message)s", stream=sys.stderr)
+    out = sys.stdout.buffer
+    if args.mode is None:
+        if args.file:
+            parser.error("a file needs the f mode: gerrycurl f controlHairs.xml")
+        run_program(sys.stdin.buffer, out, args, parser)
+        return 0
+    if not args.file:
+        parser.error("f mode needs a file: gerrycurl f controlHairs.xml")
+    try:
+        from . import controlfile
+
+        ch = controlfile.read(args.file)
+        if args.gzip:
+            with gzip.GzipFile(fileobj=out, mode="wb", compresslevel=1, mtime=0) as z:
+                emit(z, ch, args, archive=True)
+        else:
+            emit(out, ch, args, archive=True)
+        out.flush()
+    except HairpassError as e:
+        print(f"gerrycurl: error: {e}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

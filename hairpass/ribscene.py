@@ -1,0 +1,168 @@
+"""``hairpass rib SCENE.toml -o scene.rib``: the thesis' whole RIB (§3.2) for a RenderMan-compliant renderer.
+
+Per frame: the image format, one ``DisplayChannel`` and ``Display`` per pass of DESIGN's table, the
+camera, the lights, the skin as a holdout (``Matte 1``), the hair as ``Procedural "RunProgram"
+["gerrycurl" "controlHairs.xml --no-guard"]`` with the control hairs' bound, and the guard hairs inline
+(they bypass the interpolation, thesis §3.2). ``--cache`` instead writes each frame's hair once with
+gerrycurl's writer to ``<output stem>.hair.####.rib`` and reads it with ``ReadArchive`` (thesis §5.3:
+hair that does not move); a scene with ``[hair] rib`` reads that archive directly.
+
+The hair shader ``hairpass_hair`` is expected to output the pass variables named in the
+``DisplayChannel`` lines (RenderMan AOVs); the skin's ``hairpass_skin`` likewise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import logging
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .files import atomic_path, frame_path, has_pattern, parse_frames
+
+log = logging.getLogger("hairpass.rib")
+
+
+def add_arguments(p: argparse.ArgumentParser):
+    p.add_argument("scene", help="scene file (TOML)")
+    p.add_argument("-o", "--output", required=True, help="scene.rib (all frames in one file)")
+    p.add_argument("--frames", help="frames, e.g. 1-24; each becomes a FrameBegin block")
+    p.add_argument("--cache", action="store_true", help="write the hair to RIB archives and ReadArchive them")
+    p.add_argument("--binary", action="store_true", help="cache archives in RIB's binary encoding")
+    p.add_argument("--image", default=None, help="image name the Display lines use (default: the rib's stem)")
+
+
+def _f(values) -> str:
+    return " ".join(f"{float(v):.9g}" for v in np.asarray(values, float).reshape(-1))
+
+
+def passes(scene) -> list[tuple[str, str]]:
+    """(RenderMan type, name) of every pass of DESIGN's table, in its order."""
+    out = []
+    for light in scene.lights:
+        out += [("color", f"diffuse_{light.name}"), ("color", f"specular_{light.name}"),
+                ("float", f"shadow_{light.name}")]
+    out += [("color", "colour"), ("float", "depth")]
+    if scene.skin:
+        out += [("color", "skin")]
+        out += [("float", f"skin_shadow_{light.name}") for light in scene.lights]
+    return out
+
+
+def camera_rib(cam) -> str:
+    w, h = cam.resolution
+    fov = cam.fov
+    if h > w:  # RenderMan's fov spans the shorter side of the image; ours is vertical
+        fov = float(np.degrees(2 * np.arctan(np.tan(np.radians(cam.fov) / 2) * w / h)))
+    V = cam.view()
+    # RIB matrices are row-vector (p' = p M): ours is column-vector, so M = V^T. RenderMan's camera
+    # space is left-handed (looking down +z): flip z after the view.
+    return (f'Projection "perspective" "fov" [{fov:.9g}]\n'
+            f'Clipping {cam.near:.9g} {cam.far:.9g}\n'
+            f'Scale 1 1 -1\nConcatTransform [{_f(V.T)}]\n')
+
+
+def lights_rib(scene) -> str:
+    lines = []
+    for l in scene.lights:
+        colour = _f(l.colour)
+        if l.type == "distant":
+            lines.append(f'LightSource "distantlight" "{l.name}" "intensity" [{l.intensity:.9g}] '
+                         f'"lightcolor" [{colour}] "from" [0 0 0] "to" [{_f(l.direction)}]')
+        else:
+            cone = np.radians(l.cone_angle / 2)
+            lines.append(f'LightSource "spotlight" "{l.name}" "intensity" [{l.intensity:.9g}] '
+                         f'"lightcolor" [{colour}] "from" [{_f(l.position)}] '
+                         f'"to" [{_f(l.position + l.direction)}] "coneangle" [{cone:.9g}] '
+                         f'"conedeltaangle" [{np.radians(l.penumbra):.9g}]')
+    return "\n".join(lines) + ("\n" if lines else "")
+
+
+def skin_rib(mesh) -> str:
+    tri = mesh.triangles
+    return ("AttributeBegin\n"
+            'Attribute "identifier" "name" ["skin"]\nSurface "hairpass_skin"\nMatte 1\n'
+            f'PointsPolygons [{" ".join(["3"] * len(tri))}] [{" ".join(map(str, tri.reshape(-1)))}]\n'
+            f' "P" [{_f(mesh.P)}]\n "N" [{_f(mesh.N)}]\n'
+            f' "facevarying float[2] st" [{_f(mesh.uv)}]\n'
+            "AttributeEnd\n")
+
+
+def _rel(path: Path, base: Path) -> str:
+    try:
+        return os.path.relpath(path, base)
+    except ValueError:
+        return str(path)
+
+
+def frame_rib(scene, frame: int | None, out: Path, image: str, cache: bool = False, binary: bool = False) -> str:
+    from . import controlfile, rib
+
+    base = out.parent
+    w, h = scene.camera.resolution
+    number = 1 if frame is None else frame
+    tag = "" if frame is None else f".{frame:04d}"
+    s = io.StringIO()
+    s.write(f"FrameBegin {number}\n")
+    s.write(f"Format {w} {h} 1\n")
+    s.write(f'Display "{image}{tag}.exr" "openexr" "rgba"\n')
+    for kind, name in passes(scene):
+        s.write(f'DisplayChannel "{kind} {name}"\n')
+        s.write(f'Display "+{image}{tag}.{name}.exr" "openexr" "{name}"\n')
+    s.write(camera_rib(scene.camera))
+    s.write("WorldBegin\n")
+    s.write(lights_rib(scene))
+    if scene.skin:
+        from . import obj
+
+        src = frame_path(scene.skin["obj"], frame) if has_pattern(scene.skin["obj"]) else scene.skin["obj"]
+        s.write(skin_rib(obj.read(src)))
+    hair = scene.hair
+    s.write('AttributeBegin\nAttribute "identifier" "name" ["hair"]\nSurface "hairpass_hair"\n')
+    if hair["rib"]:
+        src = frame_path(hair["rib"], frame) if has_pattern(hair["rib"]) else Path(hair["rib"])
+        s.write(f'ReadArchive "{_rel(Path(src), base)}"\n')
+    elif hair["control"]:
+        src = Path(frame_path(hair["control"], frame) if has_pattern(hair["control"]) else hair["control"])
+        ch = controlfile.read(src)
+        seed = f" --seed {hair['seed']}" if hair.get("seed") else ""
+        if cache:
+            from .interpolate import InterpolateOptions, iter_interpolate
+
+            archive = base / f"{out.stem}.hair{tag}.rib"
+            rib.write(archive, iter_interpolate(ch, InterpolateOptions(seed=hair.get("seed") or 0, guard=False)),
+                      binary=binary)
+            s.write(f'ReadArchive "{_rel(archive, base)}"\n')
+        else:
+            b = ch.bound()
+            s.write(f'Procedural "RunProgram" ["gerrycurl" "{_rel(src, base)} --no-guard{seed}"] '
+                    f"[{_f([b[0, 0], b[1, 0], b[0, 1], b[1, 1], b[0, 2], b[1, 2]])}]\n")
+        if ch.guard is not None and len(ch.guard):
+            s.write(rib.to_bytes(ch.guard).decode("ascii"))
+    s.write("AttributeEnd\nWorldEnd\nFrameEnd\n")
+    return s.getvalue()
+
+
+def write(scene, out, frames=(None,), cache=False, binary=False, image=None) -> None:
+    out = Path(out)
+    image = image or out.stem
+    body = "".join(frame_rib(scene, f, out, image, cache, binary) for f in frames)
+    head = f"##RenderMan RIB\n# hairpass rib {scene.path}\nversion 3.04\n"
+    with atomic_path(out) as tmp:
+        tmp.write_text(head + body)
+
+
+def run(args) -> int:
+    from . import scene as scene_mod
+
+    scene = scene_mod.load(args.scene)
+    if not scene.hair["control"] and not scene.hair["rib"]:
+        raise InputError("[hair] has neither control nor rib: nothing to write", args.scene)
+    frames = parse_frames(args.frames) if args.frames else [None]
+    write(scene, args.output, frames, args.cache, args.binary, args.image)
+    log.info("wrote %s (%d frame%s)", args.output, len(frames), "s" * (len(frames) > 1))
+    return 0

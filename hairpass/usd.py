@@ -1,0 +1,116 @@
+"""Hair as USD BasisCurves (usd-core): what Houdini, Blender and usdview open.
+
+One prim ``/hair`` (``UsdGeom.BasisCurves``): type cubic, basis bezier, wrap nonperiodic, 4 vertices per
+curve. ``widths`` and ``primvars:displayColor`` / ``displayOpacity`` are *varying* (root, tip: 2 per
+curve); ``primvars:surface_normal`` (normal3f), ``primvars:st`` (the skin UV, texCoord2f),
+``primvars:hair_rand`` (float) and ``primvars:triangle_id`` (int64) are *uniform* (1 per curve).
+Arrays go through ``Vt.*Array.FromNumpy``, never element by element.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .files import atomic_path
+from .model import Hairs
+
+PRIM = "/hair"
+
+
+def write(path, hairs: Hairs, prim: str = PRIM, up_axis: str = "Y") -> None:
+    """Write ``hairs`` to a .usda / .usdc / .usd stage (whole or not at all)."""
+    from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+
+    path = Path(path)
+    if path.suffix not in (".usd", ".usda", ".usdc"):
+        raise InputError("a USD file name ends in .usd, .usda or .usdc", path)
+    n = len(hairs)
+    with atomic_path(path) as tmp:
+        stage = Usd.Stage.CreateNew(str(tmp))
+        UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y if up_axis == "Y" else UsdGeom.Tokens.z)
+        curves = UsdGeom.BasisCurves.Define(stage, prim)
+        stage.SetDefaultPrim(curves.GetPrim())
+        curves.CreateTypeAttr(UsdGeom.Tokens.cubic)
+        curves.CreateBasisAttr(UsdGeom.Tokens.bezier)
+        curves.CreateWrapAttr(UsdGeom.Tokens.nonperiodic)
+        curves.CreateCurveVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(n, 4, np.int32)))
+        curves.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(hairs.P.reshape(-1, 3))))
+        curves.CreateWidthsAttr(Vt.FloatArray.FromNumpy(np.ascontiguousarray(hairs.width.reshape(-1))))
+        curves.SetWidthsInterpolation(UsdGeom.Tokens.varying)
+        if n:
+            b = hairs.bound()
+            curves.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*map(float, b[0])), Gf.Vec3f(*map(float, b[1]))]))
+        api = UsdGeom.PrimvarsAPI(curves.GetPrim())
+        colour = curves.CreateDisplayColorPrimvar(UsdGeom.Tokens.varying)
+        colour.Set(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(hairs.colour.reshape(-1, 3))))
+        opacity = curves.CreateDisplayOpacityPrimvar(UsdGeom.Tokens.varying)
+        opacity.Set(Vt.FloatArray.FromNumpy(np.ascontiguousarray(hairs.opacity.reshape(-1))))
+        api.CreatePrimvar("surface_normal", Sdf.ValueTypeNames.Normal3fArray, UsdGeom.Tokens.uniform).Set(
+            Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(hairs.surface_normal)))
+        api.CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.uniform).Set(
+            Vt.Vec2fArray.FromNumpy(np.ascontiguousarray(hairs.surface_uv)))
+        api.CreatePrimvar("hair_rand", Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.uniform).Set(
+            Vt.FloatArray.FromNumpy(np.ascontiguousarray(hairs.rand)))
+        api.CreatePrimvar("triangle_id", Sdf.ValueTypeNames.Int64Array, UsdGeom.Tokens.uniform).Set(
+            Vt.Int64Array.FromNumpy(np.ascontiguousarray(hairs.triangle_id)))
+        stage.GetRootLayer().Save()
+        del stage
+
+
+def _array(attr, dtype, shape):
+    v = attr.Get() if attr else None
+    if v is None:
+        return None
+    return np.asarray(v, dtype).reshape(shape)
+
+
+def read(path, prim: str | None = None) -> Hairs:
+    """Every 4-vertex cubic Bezier BasisCurves prim of a stage (or just ``prim``) → Hairs."""
+    from pxr import Usd, UsdGeom
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such USD file", path)
+    stage = Usd.Stage.Open(str(path))
+    if stage is None:
+        raise InputError("USD could not open this file", path)
+    prims = [stage.GetPrimAtPath(prim)] if prim else [p for p in stage.Traverse() if p.IsA(UsdGeom.BasisCurves)]
+    parts = []
+    for p in prims:
+        c = UsdGeom.BasisCurves(p)
+        if not c:
+            raise InputError(f"{p.GetPath()} is not a BasisCurves prim", path)
+        counts = np.asarray(c.GetCurveVertexCountsAttr().Get() or [], np.int64)
+        n = len(counts)
+        if (counts != 4).any() or c.GetTypeAttr().Get() != UsdGeom.Tokens.cubic or \
+                c.GetBasisAttr().Get() != UsdGeom.Tokens.bezier:
+            raise InputError(f"{p.GetPath()}: only cubic bezier curves of 4 vertices are read "
+                             "(convert other curves to 4-CV Bezier first)", path)
+        P = _array(c.GetPointsAttr(), np.float32, (n, 4, 3))
+        api = UsdGeom.PrimvarsAPI(p)
+
+        def pv(name, dtype, per_curve_shape):
+            v = api.GetPrimvar(name)
+            if not v or not v.HasValue():
+                return None
+            a = np.asarray(v.ComputeFlattened(), dtype)
+            interp = v.GetInterpolation()
+            if interp == UsdGeom.Tokens.constant:
+                a = np.broadcast_to(a.reshape((1,) + per_curve_shape[1:]) if len(per_curve_shape) > 1 and
+                                    per_curve_shape[0] == 2 else a.reshape((1,) + per_curve_shape[-1:]),
+                                    (n,) + per_curve_shape)
+            return np.ascontiguousarray(a).reshape((n,) + per_curve_shape)
+
+        width = _array(c.GetWidthsAttr(), np.float32, (-1,))
+        if width is not None:
+            width = np.broadcast_to(width, (n * 2,)) if width.size == 1 else width
+            width = width.reshape(n, 2)
+        opacity = pv("displayOpacity", np.float32, (2,))
+        parts.append(Hairs.from_arrays(
+            P, width=width, colour=pv("displayColor", np.float32, (2, 3)), opacity=opacity,
+            surface_normal=pv("surface_normal", np.float32, (3,)), surface_uv=pv("st", np.float32, (2,)),
+            triangle_id=pv("triangle_id", np.int64, ()), rand=pv("hair_rand", np.float32, ())))
+    return Hairs.concat(parts)
