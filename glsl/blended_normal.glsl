@@ -21,8 +21,22 @@
 #ifndef HP_BLENDED_NORMAL_GLSL
 #define HP_BLENDED_NORMAL_GLSL
 
+// asin(x) for x in [0, 1] to 2e-8 (Abramowitz & Stegun 4.4.46): drivers' own asin differ (llvmpipe's
+// is ~2.5e-4 off), this one gives the same weight everywhere.
+float hp_asin01(float x) {
+    float p = -0.0012624911;
+    p = p * x + 0.0066700901;
+    p = p * x - 0.0170881256;
+    p = p * x + 0.0308918810;
+    p = p * x - 0.0501743046;
+    p = p * x + 0.0889789874;
+    p = p * x - 0.2145988016;
+    p = p * x + 1.5707963050;
+    return 1.57079632679 - sqrt(1.0 - x) * p;
+}
+
 float hp_stand_weight(vec3 T, vec3 S) {
-    return asin(clamp(abs(dot(T, S)), 0.0, 1.0)) * (2.0 / 3.14159265358979);
+    return hp_asin01(clamp(abs(dot(T, S)), 0.0, 1.0)) * (2.0 / 3.14159265358979);
 }
 
 vec3 hp_cylinder_normal(vec3 T, vec3 L, vec3 S) {

@@ -123,7 +123,7 @@ def shading_from_table(table: dict | None, base: Path | str | None = None):
     """A :class:`Shading` from a ``[shading]`` table (as the scene holds it); map paths resolved against ``base``."""
     from .scene import check_table
 
-    table = check_table("<shading>", "shading", dict(table or {}),
+    table = check_table("<shading>", "shading", {k: v for k, v in (table or {}).items() if v is not None},
                         {k: (kind, d, m) for k, (kind, d, _, m) in PARAMS.items()})
     check_section(table)
     for k in MAPS:
@@ -247,9 +247,22 @@ def kk_diffuse(T, L):
 
 # blended_normal.glsl
 
+_ASIN = [F(c) for c in (-0.0012624911, 0.0066700901, -0.0170881256, 0.0308918810, -0.0501743046,
+                          0.0889789874, -0.2145988016, 1.5707963050)]
+
+
+def asin01(x):
+    """``hp_asin01``: asin on [0, 1] to 2e-8 (Abramowitz & Stegun 4.4.46), as the GLSL evaluates it."""
+    x = np.asarray(x, F)
+    p = np.full(x.shape, _ASIN[0], F)
+    for c in _ASIN[1:]:
+        p = p * x + c
+    return (F(1.57079632679) - np.sqrt(F(1) - x) * p).astype(F)
+
+
 def stand_weight(T, S):
     """``hp_stand_weight``: the hair's angle above the skin over π/2 (0 flat, 1 standing)."""
-    return (np.arcsin(np.clip(np.abs(_dot(T, S)), 0, 1)) * (2 / np.pi)).astype(F)
+    return (asin01(np.clip(np.abs(_dot(T, S)), 0, 1)) * F(2 / np.pi)).astype(F)
 
 
 def cylinder_normal(T, L, S):
@@ -460,8 +473,11 @@ def read_image(path, colour: bool) -> np.ndarray:
         if np.issubdtype(raw.dtype, np.integer):
             img = raw.astype(F) / F(np.iinfo(raw.dtype).max)
             if colour:
-                import colour as colour_science
+                import warnings
 
+                with warnings.catch_warnings():   # colour-science warns that matplotlib is absent
+                    warnings.simplefilter("ignore")
+                    import colour as colour_science
                 rgb = img[..., :3] if img.ndim == 3 else img
                 rgb = np.asarray(colour_science.cctf_decoding(rgb, function="sRGB"), F)
                 img = np.concatenate([rgb, img[..., 3:]], -1) if img.ndim == 3 else rgb
