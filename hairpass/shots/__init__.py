@@ -1,0 +1,127 @@
+"""Shots: the frame loop of ``hairpass render``, --resume, the hair cache and the Dask farm.
+
+``render_shot`` is the whole command as a function: plan the frames (skipping complete ones on
+resume), render them in this process or on a farm, show progress, and say which failed.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import RenderError
+from .cache import HairCache, default_folder
+from .frames import FrameResult, check_complete, expected_channels, output_path, render_task
+
+log = logging.getLogger("hairpass.shots")
+
+__all__ = ["render_shot", "ShotResult", "FrameResult", "HairCache", "check_complete", "expected_channels",
+           "render_task", "default_folder"]
+
+
+@dataclass
+class ShotResult:
+    """``results``: one per frame rendered (in frame order); ``skipped``: frames --resume found complete."""
+
+    results: list[FrameResult] = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def failed(self) -> list[FrameResult]:
+        return [r for r in self.results if not r.ok]
+
+    @property
+    def ok(self) -> bool:
+        return not self.failed
+
+    def raise_for_failures(self):
+        """Raise :class:`RenderError` naming the failed frames and the first reason (one line)."""
+        bad = self.failed
+        if not bad:
+            return
+        names = ", ".join("still" if r.frame is None else str(r.frame) for r in bad)
+        first = bad[0]
+        raise RenderError(f"{len(bad)} of {len(self.results)} frames failed: {names} "
+                          f"(frame {first.frame}: {first.message})")
+
+
+def _cache_arg(cache):
+    if cache is False or cache is None:
+        return None
+    if cache is True:
+        return str(default_folder())
+    return str(cache)
+
+
+def plan(scene, output, frames, resume: bool) -> tuple[list, list]:
+    """(frames to render, frames skipped as complete)."""
+    todo, skipped = [], []
+    for f in frames:
+        why = check_complete(output_path(output, f), scene) if resume else "not resuming"
+        (skipped if not why else todo).append(f)
+        if resume and why and why != "missing":
+            log.info("frame %s: %s, rendering it again", f, why)
+    return todo, skipped
+
+
+def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: bool = False,
+                workers: int = 0, scheduler: str | None = None, cache=True, progress: bool | None = None,
+                task=render_task) -> ShotResult:
+    """Render ``frames`` (None: one still) of the scene at ``scene_path`` to ``output`` (a #### pattern).
+
+    resume: skip frames whose EXR is already complete (:func:`check_complete`).
+    workers / scheduler: a local Dask cluster of N processes / a running scheduler's address; neither:
+    this process. cache: True (``$XDG_CACHE_HOME/hairpass/hairs``), a folder, ":memory:", or False.
+    progress: a tqdm bar on stderr (None: only when stderr is a terminal).
+    Failed frames are in the result (``raise_for_failures`` turns them into an error); the others are written.
+    """
+    from tqdm import tqdm
+
+    from ..scene import load
+
+    t0 = time.perf_counter()
+    scene_path = str(Path(scene_path).resolve())
+    scene = load(scene_path)  # a bad scene fails here, once, not on every frame
+    output = str(Path(output).resolve())
+    frame_list = [None] if frames is None else list(frames)
+    output_path(output, frame_list[0])  # a bad pattern fails here too
+    todo, skipped = plan(scene, output, frame_list, resume)
+    result = ShotResult(skipped=skipped)
+    if skipped:
+        log.warning("resume: %d of %d frames already complete, rendering %d", len(skipped), len(frame_list),
+                    len(todo))
+    cache_folder = _cache_arg(cache)
+    jobs = [(scene_path, f, str(output_path(output, f)), cache_folder) for f in todo]
+    bar = tqdm(total=len(jobs), unit="frame", desc="render", file=sys.stderr,
+               disable=(None if progress is None else not progress), dynamic_ncols=True)
+    done: dict = {}
+
+    def on_done(job, r: FrameResult):
+        done[job[1]] = r
+        bar.set_postfix_str(f"frame {r.frame} {r.seconds:.2f}s{' (cached hair)' if r.cached else ''}")
+        bar.update(1)
+        if not r.ok:
+            bar.write(f"hairpass: frame {r.frame} failed: {r.message}", file=sys.stderr)
+        else:
+            log.info("frame %s: %.2fs on %s (%s)%s", r.frame, r.seconds, r.worker, r.renderer,
+                     ", cached hair" if r.cached else "")
+
+    try:
+        if workers or scheduler:
+            from . import farm
+
+            with farm.client(workers, scheduler) as c:
+                farm.run(c, task, jobs, on_done,
+                         lambda job, msg: FrameResult(job[1], job[2], False, message=f"no worker finished it ({msg})"))
+        else:
+            for job in jobs:
+                on_done(job, task(*job))
+    finally:
+        bar.close()
+    result.results = [done[f] for f in todo if f in done]
+    result.seconds = time.perf_counter() - t0
+    return result

@@ -1,0 +1,170 @@
+"""The interpolated-hair cache: a frame's hairs keyed by a hash of everything they are made from.
+
+The thesis caches gerrycurl's RIB and reads it back with ReadArchive "for shots where the hair does not
+move and the underlying skin does not deform" (§5.3). Here the key is the *content* of the inputs — the
+control-hair file of the frame (or its pre-interpolated RIB), every ``[hair] curves`` file, the hair
+options, and the source of the code that turns them into hairs — never their names or dates. A still
+shot, a held frame or a re-render after a lighting change therefore reuses the hairs; any change to the
+groom, the options or the interpolation code makes a new key. The camera, lights and shading are not in
+the key: they do not change the hairs.
+
+Entries are uncompressed ``.npz`` files (one per key, written atomically), and each process also keeps
+the last entry in memory, so a farm worker on a still shot interpolates once and reads nothing after.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+
+from ..files import atomic_path, frame_path, has_pattern
+from ..model import Hairs
+
+log = logging.getLogger("hairpass.shots")
+
+FORMAT = 1  # bump when the entry layout changes
+# scene sections whose values change the hairs (the rest — camera, lights, shading — do not)
+HAIR_SECTIONS = ("hair", "interpolate", "gerrycurl")
+# modules whose source changes the hairs; a missing one is simply not hashed
+CODE = ("hairpass.interpolate", "hairpass.controlfile", "hairpass.model", "hairpass.curves",
+        "hairpass.hairfile", "hairpass.usd", "hairpass.rib", "hairpass.render.sources")
+
+
+def default_folder() -> Path:
+    """``$XDG_CACHE_HOME/hairpass/hairs`` (``~/.cache/hairpass/hairs`` when unset)."""
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "hairpass" / "hairs"
+
+
+_file_digests: dict[tuple, str] = {}
+
+
+def file_digest(path) -> str:
+    """sha256 of a file's bytes, memoised on (path, size, mtime) so a still shot hashes its inputs once."""
+    path = Path(path)
+    st = path.stat()
+    k = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    d = _file_digests.get(k)
+    if d is None:
+        h = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+        d = _file_digests[k] = h.hexdigest()
+    return d
+
+
+_code_digest: str | None = None
+
+
+def code_digest() -> str:
+    """A hash of the source of the modules in ``CODE`` (packages: every .py file under them)."""
+    global _code_digest
+    if _code_digest is None:
+        import importlib.util
+
+        h = hashlib.sha256()
+        for name in CODE:
+            try:
+                spec = importlib.util.find_spec(name)
+            except ModuleNotFoundError:
+                spec = None
+            if spec is None or not spec.origin:
+                h.update(f"{name}:absent".encode())
+                continue
+            origin = Path(spec.origin)
+            files = sorted(origin.parent.rglob("*.py")) if origin.name == "__init__.py" else [origin]
+            for f in files:
+                h.update(f"{name}:{f.name}".encode())
+                h.update(f.read_bytes())
+        _code_digest = h.hexdigest()
+    return _code_digest
+
+
+def input_files(scene, frame) -> list[tuple[str, Path]]:
+    """The files a frame's hairs are made from: (role, path)."""
+    hair = scene.hair
+    out = []
+    for role in ("control", "rib"):
+        if hair.get(role):
+            p = hair[role]
+            out.append((role, frame_path(p, frame) if has_pattern(p) and frame is not None else Path(p)))
+    for p in hair.get("curves") or []:
+        out.append(("curves", frame_path(p, frame) if has_pattern(p) and frame is not None else Path(p)))
+    return out
+
+
+def key(scene, frame) -> str:
+    """The cache key of a frame's hairs (hex sha256). Raises FileNotFoundError if an input is missing."""
+    from ..scene import _plain
+
+    h = hashlib.sha256(f"hairpass-hairs-{FORMAT}".encode())
+    h.update(code_digest().encode())
+    options = {s: scene.sections.get(s) for s in HAIR_SECTIONS if s in scene.sections}
+    if options.get("hair"):  # the paths themselves are not part of the key, their contents are
+        options["hair"] = {k: v for k, v in options["hair"].items() if k not in ("control", "rib", "curves")}
+    h.update(repr(sorted(_plain(options).items())).encode())
+    for role, path in input_files(scene, frame):
+        h.update(f"{role}:{file_digest(path)}".encode())
+    return h.hexdigest()
+
+
+class HairCache:
+    """Hairs by key, on disk under ``folder`` (None: memory only) and the last one in memory.
+
+    ``hits``/``misses`` count what happened in this process.
+    """
+
+    def __init__(self, folder=None):
+        self.folder = Path(folder) if folder is not None else None
+        self._last: tuple[str, Hairs] | None = None
+        self.hits = 0
+        self.misses = 0
+
+    def path(self, k: str) -> Path:
+        return self.folder / k[:2] / f"{k}.npz"
+
+    def get(self, k: str) -> Hairs | None:
+        if self._last is not None and self._last[0] == k:
+            return self._last[1]
+        if self.folder is None:
+            return None
+        p = self.path(k)
+        if not p.is_file():
+            return None
+        try:
+            with np.load(p) as z:
+                hairs = Hairs(**{f.name: z[f.name] for f in fields(Hairs)}).validate()
+        except Exception as e:  # a damaged entry is a miss, and is replaced
+            log.warning("hair cache: ignoring damaged entry %s (%s)", p, e)
+            return None
+        self._last = (k, hairs)
+        return hairs
+
+    def put(self, k: str, hairs: Hairs):
+        self._last = (k, hairs)
+        if self.folder is None:
+            return
+        with atomic_path(self.path(k), suffix=".npz") as tmp:
+            with open(tmp, "wb") as f:
+                np.savez(f, **{fl.name: getattr(hairs, fl.name) for fl in fields(Hairs)})
+
+    def hairs(self, scene, frame, load) -> tuple[Hairs, bool]:
+        """The frame's hairs from the cache, or ``load(scene, frame)`` stored under its key; (hairs, hit)."""
+        try:
+            k = key(scene, frame)
+        except FileNotFoundError:
+            return load(scene, frame), False  # let the loader say which input is missing
+        hit = self.get(k)
+        if hit is not None:
+            self.hits += 1
+            return hit, True
+        self.misses += 1
+        hairs = load(scene, frame)
+        self.put(k, hairs)
+        return hairs, False

@@ -1,0 +1,36 @@
+"""``hairpass render SCENE.toml -o out.####.exr [--frames 1-24] [--resume] [--workers N] [--scheduler URL]``."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(p: argparse.ArgumentParser):
+    p.add_argument("scene", metavar="SCENE.toml", help="the scene file")
+    p.add_argument("-o", "--output", required=True, metavar="out.####.exr",
+                   help="EXR per frame; #### is the frame number (a plain name for a still)")
+    p.add_argument("--frames", metavar="1-24", help="frames: 1-24, 1-24x2, 7, 1,5,9 (default: one still)")
+    p.add_argument("--resume", action="store_true",
+                   help="skip frames whose EXR is already complete (readable, every pass, right size)")
+    farm = p.add_mutually_exclusive_group()
+    farm.add_argument("--workers", type=int, default=0, metavar="N",
+                      help="render on a local Dask cluster of N worker processes")
+    farm.add_argument("--scheduler", metavar="tcp://HOST:8786", help="render on a running Dask cluster")
+    cache = p.add_mutually_exclusive_group()
+    cache.add_argument("--cache", metavar="DIR",
+                       help="interpolated-hair cache folder (default $XDG_CACHE_HOME/hairpass/hairs)")
+    cache.add_argument("--no-cache", action="store_true", help="interpolate every frame, store nothing")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (default: when stderr is a terminal)")
+
+
+def run(args) -> int:
+    from ..files import parse_frames
+    from . import render_shot
+
+    frames = parse_frames(args.frames) if args.frames else None
+    cache = False if args.no_cache else (args.cache or True)
+    result = render_shot(args.scene, args.output, frames, resume=args.resume, workers=args.workers,
+                         scheduler=args.scheduler, cache=cache, progress=args.progress)
+    result.raise_for_failures()
+    return 0

@@ -1,0 +1,75 @@
+"""The render farm: frames as tasks on Dask distributed.
+
+``--scheduler tcp://HOST:8786`` sends them to a running cluster (its workers must see the scene, its
+inputs and the output folder at the same paths: a shared file system); ``--workers N`` starts a
+``LocalCluster`` of N worker processes on loopback, one thread each. Every worker process opens one
+EGL context the first time it renders (:func:`hairpass.gl.shared_context`) and keeps it for the rest
+of its frames. A worker that dies takes its running frame with it; the scheduler gives that frame to
+another worker (up to ``distributed.scheduler.allowed-failures`` times), and a frame that kills every
+worker it meets is reported as failed.
+"""
+
+from __future__ import annotations
+
+import logging
+from contextlib import contextmanager
+
+from ..errors import HairpassError
+
+log = logging.getLogger("hairpass.shots")
+
+
+@contextmanager
+def client(workers: int = 0, scheduler: str | None = None, timeout: str = "20s"):
+    """A ``distributed.Client`` on ``scheduler`` (given up after ``timeout``), or on a new local cluster
+    of ``workers`` processes."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            c = Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError) as e:
+            raise HairpassError(f"cannot reach the Dask scheduler at {scheduler} ({e}); "
+                                "start one with `dask scheduler` or use --workers N for a local farm") from e
+        try:
+            yield c
+        finally:
+            c.close()
+        return
+    if workers < 1:
+        raise HairpassError(f"--workers {workers}: a local farm needs at least 1 worker")
+    # quiet workers; a worker's memory is the renderer's business, not Dask's spill heuristics
+    with dask.config.set({"distributed.worker.daemon": False, "logging.distributed": "error",
+                          "distributed.worker.memory.terminate": False}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
+        try:
+            c = Client(cluster)
+            try:
+                yield c
+            finally:
+                c.close()
+        finally:
+            cluster.close()
+
+
+def run(c, fn, jobs: list[tuple], on_done, fail):
+    """Submit ``fn(*job)`` for every job, in order of priority, and call ``on_done(job, result)`` as each ends.
+
+    A task whose workers all died gives ``on_done(job, fail(job, message))``.
+    """
+    from distributed import as_completed
+
+    futures = {}
+    for i, job in enumerate(jobs):
+        # earlier frames first; pure=False so the same frame twice is two tasks
+        f = c.submit(fn, *job, priority=len(jobs) - i, pure=False, key=f"hairpass-frame-{i}-{job[1]}-{id(jobs)}")
+        futures[f] = job
+    for f in as_completed(futures):
+        job = futures[f]
+        try:
+            result = f.result()
+        except Exception as e:  # KilledWorker and friends: the task never returned
+            result = fail(job, f"{type(e).__name__}: {e}")
+        on_done(job, result)

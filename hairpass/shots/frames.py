@@ -1,0 +1,140 @@
+"""One frame of a shot, rendered by whoever runs it (this process or a farm worker), and what --resume skips.
+
+A frame is: the scene, the skin OBJ of that frame, the hairs of that frame (from the cache, or
+interpolated from its control-hair file), the passes, one EXR written whole or not at all. A frame that
+fails says why in its :class:`FrameResult`; it never raises into the loop, so the other frames go on.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import HairpassError
+from ..files import frame_path
+
+log = logging.getLogger("hairpass.shots")
+
+
+@dataclass(frozen=True)
+class FrameResult:
+    """What became of one frame.
+
+    frame: the frame number (None for a still); path: the EXR; ok: written and complete;
+    seconds: wall time of the frame in the process that rendered it; message: why it failed;
+    cached: its hairs came from the hair cache; worker: ``host:pid`` of the process; renderer: GL_RENDERER;
+    context: an id of the GL context it used (one per process: the same for all of a worker's frames).
+    """
+
+    frame: int | None
+    path: str
+    ok: bool
+    seconds: float = 0.0
+    message: str = ""
+    cached: bool = False
+    worker: str = ""
+    renderer: str = ""
+    context: int = 0
+
+
+def output_path(output, frame) -> Path:
+    return frame_path(output, frame)
+
+
+def expected_channels(scene) -> list[str]:
+    """The channels every frame of ``scene`` must have: the pass table of shared/DESIGN.md."""
+    ch = ["R", "G", "B", "A", "colour.R", "colour.G", "colour.B", "depth.Z"]
+    for light in scene.lights:
+        n = light.name
+        ch += [f"diffuse_{n}.{c}" for c in "RGB"] + [f"specular_{n}.{c}" for c in "RGB"] + [f"shadow_{n}.Y"]
+    if scene.skin is not None:
+        ch += [f"skin.{c}" for c in "RGBA"] + [f"skin_shadow_{light.name}.Y" for light in scene.lights]
+    return ch
+
+
+def check_complete(path, scene) -> str:
+    """Why the EXR at ``path`` is not a complete frame of ``scene`` ("" if it is).
+
+    Complete: OpenEXR reads every pixel of it, it has every channel of the pass table, and its size is the
+    camera's resolution. (Files are written to a temporary name and renamed, so a killed run leaves either
+    a whole frame or none; this also catches files damaged or left by something else.)
+    """
+    import OpenEXR
+
+    path = Path(path)
+    if not path.is_file():
+        return "missing"
+    try:
+        f = OpenEXR.File(str(path), separate_channels=True)
+        channels = f.parts[0].channels
+        shape = next(iter(channels.values())).pixels.shape if channels else (0, 0)
+    except Exception as e:
+        return f"unreadable ({e})"
+    missing = [c for c in expected_channels(scene) if c not in channels]
+    if missing:
+        return f"lacks {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}"
+    w, h = scene.camera.resolution
+    if tuple(shape) != (h, w):
+        return f"is {shape[1]}x{shape[0]}, the scene renders {w}x{h}"
+    return ""
+
+
+# per process: scenes by (path, mtime) and caches by folder, so a farm worker loads each once
+_scenes: dict = {}
+_caches: dict = {}
+
+
+def _scene(scene_path):
+    from .. import scene as scene_mod
+
+    p = Path(scene_path)
+    k = (str(p.resolve()), p.stat().st_mtime_ns if p.exists() else 0)
+    if k not in _scenes:
+        _scenes.clear()
+        _scenes[k] = scene_mod.load(p)
+    return _scenes[k]
+
+
+def _cache(folder):
+    from .cache import HairCache
+
+    if folder not in _caches:
+        _caches[folder] = HairCache(None if folder == ":memory:" else folder)
+    return _caches[folder]
+
+
+def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder: str | None) -> FrameResult:
+    """Render one frame to ``out_path`` in this process, with its one shared EGL context.
+
+    ``cache_folder``: the hair cache's folder, ":memory:" for this process's memory only, None for no cache.
+    Never raises for a bad frame: the result says what went wrong.
+    """
+    from .. import gl, render
+
+    t0 = time.perf_counter()
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    cached = False
+    ctx = None
+    try:
+        scene = _scene(scene_path)
+        ctx = gl.shared_context()
+        hairs = None
+        if cache_folder is not None:
+            hairs, cached = _cache(cache_folder).hairs(scene, frame, render.load_hairs)
+        render.write_frame(scene, frame, out_path, ctx=ctx, hairs=hairs)
+    except HairpassError as e:
+        return FrameResult(frame, out_path, False, time.perf_counter() - t0, str(e), cached, worker,
+                           gl.renderer(ctx) if ctx else "")
+    except Exception as e:  # a bug, not bad input: keep the place it happened
+        where = traceback.extract_tb(e.__traceback__)[-1]
+        msg = f"{type(e).__name__}: {e} (at {Path(where.filename).name}:{where.lineno})"
+        log.debug("frame %s", frame, exc_info=True)
+        return FrameResult(frame, out_path, False, time.perf_counter() - t0, msg, cached, worker,
+                           gl.renderer(ctx) if ctx else "")
+    return FrameResult(frame, out_path, True, time.perf_counter() - t0, "", cached, worker, gl.renderer(ctx),
+                       id(ctx))
