@@ -1,0 +1,131 @@
+#version 430
+// render_ribbon.geom.glsl: a cubic Bezier hair -> a camera-facing ribbon (thesis §4.1, RiCurves).
+//
+// Tessellated here, on the GPU, into n segments with n adapted to the projected length of the control
+// polygon (an upper bound of the curve's): n = clamp(ceil(len_px / HP_SEGMENT_PX), 1, HP_MAX_SEGMENTS).
+// The ribbon is expanded in screen space, perpendicular to the projected tangent, so it always faces
+// the camera and its width in pixels is exact.
+//
+// Thin hair (the normal case): a hair narrower than hp_min_width_px pixels is drawn hp_min_width_px
+// wide with its opacity scaled by width_px / hp_min_width_px, which keeps its coverage (Unreal,
+// TressFX). The quad is widened (and lengthened at both ends) by the reach of a pixel's square,
+// HP_FOOTPRINT = sqrt(2)/2 px, so that the fragment shader can compute each pixel's covered area
+// analytically (render_ribbon.frag.glsl).
+//
+// Depth: the ribbon's depth is its centre line moved toward the eye by hp_depth_bias x the hair's
+// width, i.e. the front of the hair's cylinder: roots lying on the skin are not held out by it.
+layout(points) in;
+layout(triangle_strip, max_vertices = HP_MAX_VERTICES) out;
+
+#define HP_FOOTPRINT 0.7072
+
+#include "render_hair.glsl"
+
+flat in uint vs_hair[];
+
+uniform mat4 hp_view_proj;    // world -> clip
+uniform vec3 hp_eye;          // camera position, world
+uniform vec2 hp_resolution;   // full frame, pixels
+uniform float hp_focal_px;    // pixels per world unit at distance 1 along the view axis
+uniform float hp_min_width_px;
+uniform float hp_depth_bias;
+uniform vec4 hp_tile_ndc;     // the tile being rendered, NDC: xmin, ymin, xmax, ymax (hairs outside: culled)
+
+flat out uint g_hair;
+out float g_v;
+noperspective out float g_across;   // signed distance of this point from the centre line, pixels
+noperspective out vec2 g_along;     // distance from the root end and from the tip end, pixels
+noperspective out vec2 g_perp;      // unit normal of the ribbon in the picture
+noperspective out float g_half;     // half the drawn width, pixels
+noperspective out float g_alpha;    // opacity x width reduction
+out float g_dist;                   // distance from the eye, world units
+
+void main() {
+    uint id = vs_hair[0];
+    HpHair h = hp_fetch_hair(id);
+
+    // cull against the tile (the curve lies in the control points' hull), padded by the widest
+    // the ribbon can be there plus the filter's pixel
+    vec2 px_ndc = 2.0 / hp_resolution;
+    vec2 lo = vec2(1e30), hi = vec2(-1e30);
+    float wmax = max(h.width.x, h.width.y);
+    for (int k = 0; k < 4; ++k) {
+        vec4 c = hp_view_proj * vec4(h.P[k], 1.0);
+        if (c.w <= 1e-6) return;   // behind the eye: not drawn (hair must not cross the camera plane)
+        vec2 s = c.xy / c.w;
+            vec2 pad = (0.5 * max(wmax * hp_focal_px / c.w, hp_min_width_px) + 1.0) * px_ndc;
+        lo = min(lo, s - pad);
+        hi = max(hi, s + pad);
+    }
+    if (any(greaterThan(lo, hp_tile_ndc.zw)) || any(lessThan(hi, hp_tile_ndc.xy))) return;
+
+    // projected length of the control polygon -> segment count
+    float len_px = 0.0;
+    vec2 prev = vec2(0.0);
+    for (int k = 0; k < 4; ++k) {
+        vec4 c = hp_view_proj * vec4(h.P[k], 1.0);
+        vec2 s = c.xy / c.w * 0.5 * hp_resolution;
+        if (k > 0) len_px += length(s - prev);
+        prev = s;
+    }
+    int n = clamp(int(ceil(len_px / HP_SEGMENT_PX)), 1, HP_MAX_SEGMENTS);
+
+    float focal_px = hp_focal_px;
+    // first the centre line: screen position, projected tangent, widths, depth
+    vec2 scr[HP_MAX_SEGMENTS + 1];
+    vec2 perp[HP_MAX_SEGMENTS + 1];
+    vec4 clip[HP_MAX_SEGMENTS + 1];
+    float along[HP_MAX_SEGMENTS + 1];
+    vec2 last_perp = vec2(1.0, 0.0);
+    for (int i = 0; i <= n; ++i) {
+        float t = float(i) / float(n);
+        vec3 P = hp_bezier(h.P, t);
+        vec4 c = hp_view_proj * vec4(P, 1.0);
+        vec4 dc = hp_view_proj * vec4(hp_bezier_d(h.P, t), 0.0);
+        // d(pixels)/dt of the projection, exact
+        vec2 ds = (dc.xy * c.w - c.xy * dc.w) / (c.w * c.w) * (0.5 * hp_resolution);
+        if (dot(ds, ds) > 1e-12) last_perp = normalize(vec2(-ds.y, ds.x));   // else: hair toward the eye
+        perp[i] = last_perp;
+        clip[i] = c;
+        scr[i] = (c.xy / c.w * 0.5 + 0.5) * hp_resolution;
+        along[i] = i == 0 ? 0.0 : along[i - 1] + length(scr[i] - scr[i - 1]);
+    }
+    float total = along[n];
+
+    for (int i = 0; i <= n; ++i) {
+        float t = float(i) / float(n);
+        vec3 P = hp_bezier(h.P, t);
+        vec4 c = clip[i];
+        float w = mix(h.width.x, h.width.y, t);
+        float w_px = w * focal_px / c.w;
+        float drawn = max(w_px, hp_min_width_px);
+        float reduce = drawn > 0.0 ? w_px / drawn : 0.0;
+        float opacity = mix(h.opacity.x, h.opacity.y, t);
+        // the pixel footprint reaches HP_FOOTPRINT px from its centre in any direction
+        float extent = 0.5 * drawn + HP_FOOTPRINT;
+        vec2 tang = vec2(perp[i].y, -perp[i].x);
+        float cap = i == 0 ? -HP_FOOTPRINT : (i == n ? HP_FOOTPRINT : 0.0);   // ends widened too
+
+        // the front of the hair's cylinder: depth biased toward the eye
+        vec3 toward_eye = hp_eye - P;
+        float dist = length(toward_eye);
+        vec3 Pd = P + (dist > 0.0 ? toward_eye / dist : vec3(0.0)) * (hp_depth_bias * drawn * c.w / focal_px);
+        vec4 cd = hp_view_proj * vec4(Pd, 1.0);
+        float z = cd.z / cd.w * c.w;   // biased NDC depth, at the centre line's w
+
+        for (int side = -1; side <= 1; side += 2) {
+            vec2 px = scr[i] + perp[i] * (float(side) * extent) + tang * cap;
+            g_hair = id;
+            g_v = t;
+            g_across = float(side) * extent;
+            g_along = vec2(along[i] + cap, total - along[i] - cap);
+            g_perp = perp[i];
+            g_half = 0.5 * drawn;
+            g_alpha = opacity * reduce;
+            g_dist = dist;
+            gl_Position = vec4((px / hp_resolution * 2.0 - 1.0) * c.w, z, c.w);
+            EmitVertex();
+        }
+    }
+    EndPrimitive();
+}

@@ -1,0 +1,136 @@
+"""One frame: skin pass -> ribbons into tiled fragment lists -> sorted resolve -> layers -> EXR."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import moderngl
+import numpy as np
+
+from .. import __version__, exr, gl
+from ..errors import RenderError
+from . import camera as camera_mod
+from . import oit, passes, ribbons, skin as skin_mod, sources
+from .gpu import set_shading, set_uniform
+from .settings import RenderSettings
+
+log = logging.getLogger("hairpass.render")
+
+HAIR_UNIT = 0   # texture unit of the hair texture; shadow maps and shading maps follow
+
+
+def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=None, scale: int = 1,
+                 settings: RenderSettings | None = None, stats: dict | None = None) -> exr.Image:
+    """Render ``frame`` of ``scene`` (its hair and skin loaded unless given) into an
+    :class:`~hairpass.exr.Image`: the layers of :func:`hairpass.render.passes.layer_names`, row 0 at
+    the top, and the metadata of the EXR.
+
+    ``window`` (x0, y0, w, h pixels of the full frame) and ``scale`` render a crop at ``scale`` x
+    ``scale`` the pixels (a supersampled reference); ``settings`` overrides ``[render]``; ``stats``,
+    if given, is filled with timings and tile statistics.
+    """
+    from .. import shadow
+    from ..shading import ShadingMaps
+
+    settings = settings or RenderSettings.from_scene(scene)
+    shading = _shading(scene)
+    t0 = time.perf_counter()
+    if hairs is None:
+        hairs = sources.load_hairs(scene, frame)
+    if skin is None:
+        skin = sources.load_skin(scene, frame)
+    t_load = time.perf_counter()
+    view = camera_mod.make_view(scene.camera, window, scale)
+    W, H = view.resolution
+    extra = settings.layers
+    passes.layer_names(scene, extra)   # fails early on clashing light names
+
+    with gl.context(ctx) as ctx:
+        objects = []
+        try:
+            depth = ctx.depth_texture((W, H))
+            objects.append(depth)
+            maps = ShadingMaps.from_scene(ctx, scene, shading)
+            objects.append(maps)
+            shadows = shadow.build(ctx, scene, hairs, skin, frame)
+            objects.append(shadows)
+            skin_layers = skin_mod.render_skin(ctx, scene, skin, view, depth, shading, maps, shadows,
+                                               HAIR_UNIT + 1)
+            if scene.skin is not None and not skin_layers:
+                skin_layers = {"skin": np.zeros((H, W, 4), np.float32)}
+                for l in scene.lights:
+                    skin_layers[f"skin_{l.name}"] = np.zeros((H, W, 3), np.float32)
+                    skin_layers[f"skin_shadow_{l.name}"] = np.zeros((H, W, 1), np.float32)
+            t_skin = time.perf_counter()
+
+            n_ch = passes.channels(len(scene.lights))
+            block = oit.max_block(ctx)
+            capacity = max(1, min(settings.pool_mb << 20, block) // oit.NODE_BYTES)
+            max_pixels = max(1, block // (4 * n_ch))
+            tiles = oit.plan_tiles(W, H, max_pixels, settings.tile)
+            max_tile = max(t[2] * t[3] for t in tiles)
+
+            texture = ribbons.HairTexture(ctx, hairs, settings.chunk)
+            objects.append(texture)
+            rib = ribbons.RibbonPass(ctx, settings, texture.per_row)
+            objects.append(rib)
+            res = oit.ResolvePass(ctx, len(scene.lights), n_ch, texture.per_row, settings.batch, max_tile)
+            objects.append(res)
+            lists = oit.FragmentLists(ctx, max_tile, capacity)
+            objects.append(lists)
+            fbo = ctx.framebuffer(depth_attachment=depth)
+            objects.append(fbo)
+
+            texture.use(HAIR_UNIT)
+            rib.set_view(view, HAIR_UNIT)
+            set_uniform(res.program, "hp_hairs", HAIR_UNIT)
+            shadows.bind(res.program, set_shading(res.program, scene, shading, maps, HAIR_UNIT + 1))
+            fbo.use()
+            fbo.viewport = (0, 0, W, H)
+            ctx.enable(moderngl.DEPTH_TEST)
+            ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+            ctx.depth_func = "<"
+            fbo.depth_mask = False
+            lists.bind()
+            hair_out, tstats = oit.render_tiles(ctx, fbo, rib, lists, res, len(hairs), (W, H), tiles,
+                                                settings.chunk)
+            fbo.depth_mask = True
+            t_hair = time.perf_counter()
+            renderer = gl.renderer(ctx)
+        finally:
+            for o in reversed(objects):
+                o.release()
+    layers = passes.split_layers(scene, hair_out, skin_layers, extra)
+    meta = {**camera_mod.metadata(scene.camera), "glRenderer": renderer, "hairpassVersion": __version__,
+            "sceneHash": scene.digest(), "hairCount": len(hairs)}
+    if frame is not None:
+        meta["frame"] = int(frame)
+    if stats is not None:
+        stats.update(load_s=t_load - t0, skin_s=t_skin - t_load, hair_s=t_hair - t_skin,
+                     total_s=t_hair - t0, tiles=tstats.tiles, tiles_redone=tstats.redone,
+                     fragments=tstats.fragments, max_tile_fragments=tstats.max_fragments,
+                     capacity=capacity, renderer=renderer)
+    log.info("frame %s: %d hairs, %d tiles (%d redone), %d fragments, %.2f s (%s)", frame, len(hairs),
+             tstats.tiles, tstats.redone, tstats.fragments, t_hair - t0, renderer)
+    return exr.Image(layers, meta)
+
+
+def _shading(scene):
+    """The scene's [shading] parameters. (The loaded section holds None for absent maps, which
+    shading_from_table's own type check refuses, so only the keys with values are passed on.)"""
+    from pathlib import Path
+
+    from ..shading import shading_from_table
+
+    table = {k: v for k, v in (scene.sections.get("shading") or {}).items() if v is not None}
+    return shading_from_table(table, Path(scene.path).parent if scene.path else None)
+
+
+def write_frame(scene, frame, path, ctx=None, **kw):
+    """Render ``frame`` and write it as one lossless multi-layer EXR (temporary name, then renamed)."""
+    settings = kw.get("settings") or RenderSettings.from_scene(scene)
+    kw["settings"] = settings
+    img = render_frame(scene, frame, ctx, **kw)
+    exr.write(path, img.layers, img.meta, compression=settings.compression)
+    return img

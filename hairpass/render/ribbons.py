@@ -1,0 +1,109 @@
+"""Hair on the GPU: the frame's hairs in one texture (uploaded chunk by chunk), drawn as ribbons
+tessellated by a geometry shader (``glsl/render_ribbon.*.glsl``).
+
+Why a geometry shader: one draw per chunk needs no intermediate vertex buffer (a compute pass writing
+the tessellated strips would need ~2 x 17 vertices x 32 bytes per hair, 3 GB for 3 M hairs), the
+segment count adapts per hair to its projected length, and the same shader runs on llvmpipe and on
+NVIDIA's EGL. The hair data lives in a texture rather than a storage buffer because llvmpipe caps a
+storage block at 128 MiB; the resolve pass reads the same texture to shade.
+"""
+
+from __future__ import annotations
+
+import math
+
+import moderngl
+import numpy as np
+
+from .. import glsl
+from ..errors import RenderError
+from ..model import Hairs
+from .gpu import set_uniform
+
+TEXELS_PER_HAIR = 8
+
+
+def pack(hairs: Hairs) -> np.ndarray:
+    """(H, 8, 4) float32 texels of ``glsl/render_hair.glsl``'s record."""
+    H = len(hairs)
+    t = np.zeros((H, TEXELS_PER_HAIR, 4), np.float32)
+    t[:, 0:4, 0:3] = hairs.P
+    t[:, 0, 3] = hairs.surface_uv[:, 0]
+    t[:, 1, 3] = hairs.surface_uv[:, 1]
+    t[:, 2, 3] = hairs.rand
+    t[:, 4, 0:2] = hairs.width
+    t[:, 4, 2:4] = hairs.opacity
+    t[:, 5, 0:3] = hairs.colour[:, 0]
+    t[:, 6, 0:3] = hairs.colour[:, 1]
+    t[:, 7, 0:3] = hairs.surface_normal
+    return t
+
+
+class HairTexture:
+    """Every hair of the frame in an RGBA32F texture, ``per_row`` hairs a row, written ``chunk``
+    hairs at a time (the host never packs more than one chunk at once)."""
+
+    def __init__(self, ctx, hairs: Hairs, chunk: int):
+        max_side = int(ctx.info["GL_MAX_TEXTURE_SIZE"])
+        self.per_row = min(2048, max_side // TEXELS_PER_HAIR)
+        self.count = len(hairs)
+        rows = max(1, math.ceil(self.count / self.per_row))
+        if rows > max_side:
+            raise RenderError(f"{self.count} hairs exceed the hair texture ({self.per_row * max_side} at most "
+                              f"on this GL); reduce the density or use level of detail")
+        self.texture = ctx.texture((self.per_row * TEXELS_PER_HAIR, rows), 4, dtype="f4")
+        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        step = max(1, chunk // self.per_row) * self.per_row
+        for lo in range(0, self.count, step):
+            part = pack(hairs.take(slice(lo, lo + step)))
+            n_rows = math.ceil(len(part) / self.per_row)
+            if len(part) < n_rows * self.per_row:
+                part = np.concatenate([part, np.zeros((n_rows * self.per_row - len(part), TEXELS_PER_HAIR, 4),
+                                                      np.float32)])
+            self.texture.write(part.tobytes(), viewport=(0, lo // self.per_row,
+                                                         self.per_row * TEXELS_PER_HAIR, n_rows))
+
+    def use(self, unit: int):
+        self.texture.use(location=unit)
+
+    def release(self):
+        self.texture.release()
+
+
+class RibbonPass:
+    """The program that turns hairs into fragments appended to the per-pixel lists."""
+
+    def __init__(self, ctx, settings, per_row: int):
+        defines = {"HP_HAIRS_PER_ROW": per_row, "HP_SEGMENT_PX": float(settings.segment_px),
+                   "HP_MAX_SEGMENTS": int(settings.max_segments),
+                   "HP_MAX_VERTICES": 2 * (int(settings.max_segments) + 1)}
+        self.ctx = ctx
+        self.settings = settings
+        self.program = glsl.program(ctx, vertex="render_ribbon.vert.glsl", geometry="render_ribbon.geom.glsl",
+                                    fragment="render_ribbon.frag.glsl", defines=defines)
+        self.vao = ctx.vertex_array(self.program, [])
+
+    def set_view(self, view, hair_unit: int, min_width: float | None = None):
+        p = self.program
+        set_uniform(p, "hp_view_proj", view.view_proj)
+        set_uniform(p, "hp_eye", tuple(float(x) for x in view.eye))
+        set_uniform(p, "hp_resolution", tuple(float(x) for x in view.resolution))
+        set_uniform(p, "hp_focal_px", float(view.focal_px))
+        set_uniform(p, "hp_min_width_px", float(self.settings.min_width if min_width is None else min_width))
+        set_uniform(p, "hp_depth_bias", float(self.settings.depth_bias))
+        set_uniform(p, "hp_hairs", hair_unit)
+
+    def draw(self, n_hairs: int, tile, resolution, capacity: int, chunk: int):
+        """Draw every hair, ``chunk`` per call, into the lists of ``tile`` (x, y, w, h, GL pixels)."""
+        x, y, w, h = tile
+        W, H = resolution
+        p = self.program
+        set_uniform(p, "hp_tile", (x, y, w, h))
+        set_uniform(p, "hp_tile_ndc", (2.0 * x / W - 1, 2.0 * y / H - 1, 2.0 * (x + w) / W - 1, 2.0 * (y + h) / H - 1))
+        set_uniform(p, "hp_capacity", int(capacity))
+        for lo in range(0, n_hairs, chunk):
+            self.vao.render(moderngl.POINTS, vertices=min(chunk, n_hairs - lo), first=lo)
+
+    def release(self):
+        self.vao.release()
+        self.program.release()

@@ -1,0 +1,85 @@
+"""The ``[render]`` scene section: the renderer's own settings, declared once here.
+
+| key | type | default | meaning |
+|---|---|---|---|
+| ``min_width`` | float | 1.0 | thinnest ribbon drawn, pixels; thinner hair is drawn this wide with its opacity lowered by the same factor (coverage kept) |
+| ``segment_px`` | float | 6.0 | target projected length of one tessellated segment, pixels |
+| ``max_segments`` | int | 16 | most segments per hair (1..32) |
+| ``pool_mb`` | int | 128 | fragment pool per tile, MiB (16 bytes a fragment); capped by the driver's largest storage buffer. A tile that overflows it is split and rendered again |
+| ``tile`` | int | 0 | largest tile side, pixels (0: as large as the pool and output buffers allow) |
+| ``chunk`` | int | 262144 | hairs uploaded and drawn per chunk |
+| ``batch`` | int | 16 | fragments one resolve pass sorts per pixel; deeper lists take more passes (never dropped) |
+| ``depth_bias`` | float | 0.5 | hair depth moved toward the eye by this many hair widths before the skin holdout test (the front of the hair's cylinder: roots on the skin are not hidden by it) |
+| ``layers`` | list | ["tangent", "position", "normal", "v"] | extra layers written beside the contract's passes |
+| ``compression`` | str | "zip" | EXR compression, lossless: zip, zips, piz, rle, none |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import InputError
+
+EXTRA_LAYERS = ("tangent", "position", "normal", "v")
+
+SCHEMA: dict[str, tuple] = {
+    "min_width": ("float", 1.0, "thinnest ribbon drawn, pixels (opacity lowered by the same factor)"),
+    "segment_px": ("float", 6.0, "target projected length of one tessellated segment, pixels"),
+    "max_segments": ("int", 16, "most segments per hair, 1..32"),
+    "pool_mb": ("int", 128, "fragment pool per tile, MiB; an overflowing tile is split and redone"),
+    "tile": ("int", 0, "largest tile side in pixels (0: as large as memory allows)"),
+    "chunk": ("int", 262144, "hairs uploaded and drawn per chunk"),
+    "batch": ("int", 16, "fragments sorted per resolve pass per pixel (deeper lists: more passes)"),
+    "depth_bias": ("float", 0.5, "hair depth moved toward the eye by this many widths for the skin holdout"),
+    "layers": ("strlist", list(EXTRA_LAYERS), "extra layers: tangent, position, normal, v"),
+    "compression": ("str", "zip", "EXR compression (lossless): zip, zips, piz, rle, none"),
+}
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    min_width: float = 1.0
+    segment_px: float = 6.0
+    max_segments: int = 16
+    pool_mb: int = 128
+    tile: int = 0
+    chunk: int = 262144
+    batch: int = 16
+    depth_bias: float = 0.5
+    layers: tuple = EXTRA_LAYERS
+    compression: str = "zip"
+
+    @staticmethod
+    def from_scene(scene) -> "RenderSettings":
+        return RenderSettings.from_table(scene.sections.get("render"), scene.path or None)
+
+    @staticmethod
+    def from_table(table: dict | None, path=None) -> "RenderSettings":
+        """Settings from a ``[render]`` table (defaults filled in); InputError names the key and the fix."""
+        t = dict(table or {})
+        for k, (_, default, _) in SCHEMA.items():
+            t.setdefault(k, default)
+
+        def need(ok, key, rule):
+            if not ok:
+                raise InputError(f"[render] {key} = {t[key]!r}: {rule}", path)
+
+        need(t["min_width"] > 0, "min_width", "must be > 0 pixels (1.0 is usual)")
+        need(t["segment_px"] > 0, "segment_px", "must be > 0 pixels")
+        need(1 <= t["max_segments"] <= 32, "max_segments", "must be between 1 and 32")
+        need(t["pool_mb"] >= 1, "pool_mb", "must be at least 1 MiB")
+        need(t["tile"] >= 0, "tile", "must be >= 0 (0: automatic)")
+        need(t["chunk"] >= 1, "chunk", "must be >= 1")
+        need(1 <= t["batch"] <= 64, "batch", "must be between 1 and 64")
+        need(t["depth_bias"] >= 0, "depth_bias", "must be >= 0")
+        bad = [x for x in t["layers"] if x not in EXTRA_LAYERS]
+        need(not bad, "layers", f"unknown layer(s) {bad}; choose from {list(EXTRA_LAYERS)}")
+        from ..exr import LOSSLESS
+
+        need(t["compression"] in LOSSLESS, "compression", f"use a lossless one: {', '.join(LOSSLESS)}")
+        return RenderSettings(**{**t, "layers": tuple(t["layers"])})
+
+
+def check_section(table: dict, path=None) -> None:
+    """The scene loader's hook: the ``[render]`` values' ranges."""
+    RenderSettings.from_table(table, path)
