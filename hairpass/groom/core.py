@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import ControlHairs, Hairs, Mesh
-from ..obj import face_normals, vertex_normals
+from ..obj import face_normals
 from . import maps
 from .deform import grow
 from .params import GroomParams, MapSpec, load_params
@@ -32,7 +32,11 @@ def rest_areas(mesh: Mesh) -> np.ndarray:
 
 def local_frames(mesh: Mesh) -> np.ndarray:
     """(V, 3, 3) float64: rows (tangent, bitangent, normal) of each vertex's frame in this pose."""
-    n = vertex_normals(mesh.P, mesh.triangles).astype(np.float64)
+    fn = face_normals(mesh.P, mesh.triangles)
+    n = np.zeros((len(mesh.P), 3))
+    for k in range(3):
+        np.add.at(n, mesh.triangles[:, k], fn)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
     tri = mesh.triangles.astype(np.int64)
     flat = tri.reshape(-1)
     verts, first = np.unique(flat, return_index=True)
