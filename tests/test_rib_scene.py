@@ -1,0 +1,62 @@
+"""hairpass rib: the whole scene RIB (camera, lights, matte skin, RunProgram with bound, guards, passes)."""
+
+import dataclasses
+import re
+
+import numpy as np
+
+from hairpass import controlfile, rib, ribscene
+from hairpass.interpolate import synthetic
+from hairpass.model import Hairs
+from tests.conftest import run_cli
+
+
+def _scene(tmp_path, extra=""):
+    V, F = synthetic.icosphere(1)
+    ch = synthetic.from_mesh(V, F, density=40.0)
+    guard = Hairs.from_arrays(ch.cvs[:2] * 1.5, width=[0.01, 0.001])
+    controlfile.write(tmp_path / "ch.0001.xml", dataclasses.replace(ch, guard=guard))
+    (tmp_path / "scene.toml").write_text(
+        '[camera]\nposition = [0.0, 0.5, 4.0]\nresolution = [320, 240]\n'
+        '[[light]]\nname = "key"\n[[light]]\nname = "rim"\ntype = "spot"\nposition = [0.0, 3.0, 0.0]\n'
+        '[hair]\ncontrol = "ch.####.xml"\n' + extra)
+    return ch, guard
+
+
+def test_rib_scene_runprogram_bound_guards_passes(tmp_path):
+    ch, guard = _scene(tmp_path)
+    code, out, err = run_cli("rib", tmp_path / "scene.toml", "-o", tmp_path / "scene.rib", "--frames", "1")
+    assert code == 0, err
+    text = (tmp_path / "scene.rib").read_text()
+    m = re.search(r'Procedural "RunProgram" \["gerrycurl" "ch\.0001\.xml --no-guard"\] \[([^\]]*)\]', text)
+    assert m, text[:2000]
+    b = np.array(m.group(1).split(), float).reshape(3, 2).T
+    cb = dataclasses.replace(ch, guard=guard).bound()
+    assert np.allclose(b, cb, atol=1e-6)
+    for name in ("diffuse_key", "specular_rim", "shadow_key", "colour", "depth"):
+        assert f'DisplayChannel "' in text and re.search(rf'DisplayChannel "\w+ {name}"', text)
+    assert '"distantlight" "key"' in text and '"spotlight" "rim"' in text
+    assert "FrameBegin 1" in text and "WorldEnd" in text and "Scale 1 1 -1" in text
+    # the guards are inline, and only them
+    assert len(rib.parse(text.encode())) == len(guard)
+
+
+def test_rib_scene_cache_mode_reads_archives(tmp_path):
+    ch, guard = _scene(tmp_path)
+    code, out, err = run_cli("rib", tmp_path / "scene.toml", "-o", tmp_path / "s.rib", "--frames", "1", "--cache")
+    assert code == 0, err
+    text = (tmp_path / "s.rib").read_text()
+    assert 'ReadArchive "s.hair.0001.rib"' in text and "RunProgram" not in text
+    from hairpass.interpolate import counts
+    assert len(rib.read_curves(tmp_path / "s.hair.0001.rib")) == counts(ch).sum()
+
+
+def test_camera_transform_maps_look_at_to_plus_z():
+    from hairpass.scene import Camera
+
+    cam = Camera(np.array([1.0, 2.0, 5.0]), np.array([0.0, 0.0, 0.0]), np.array([0, 1.0, 0]), 40.0, (100, 50))
+    text = ribscene.camera_rib(cam)
+    M = np.array(re.search(r"ConcatTransform \[([^\]]*)\]", text).group(1).split(), float).reshape(4, 4)
+    p = np.array([0.0, 0.0, 0.0, 1.0]) @ M     # RIB: row vectors
+    p = p[:3] * np.array([1, 1, -1])           # then Scale 1 1 -1
+    assert np.allclose(p[:2], 0, atol=1e-6) and np.isclose(p[2], np.linalg.norm([1, 2, 5]))
