@@ -19,6 +19,10 @@
 // s < 0 toward the tip. Out of that plane the swing is smaller (between 0 and 2δ, as the light's
 // azimuth goes round) but keeps its sign while N.L > 0: this is Scheuermann's approximation of
 // Marschner's longitudinal shifts (R toward the root, TRT toward the tip, Marschner 2003 §4).
+// "Toward the root" is said of the lobe's DIRECTION (as Marschner says it). What a picture shows is
+// its consequence: on hair combed over a curve the primary's bright band lands on hair turned further
+// toward the eye, i.e. nearer the TIPS, and the secondary's nearer the roots (how Scheuermann's
+// slides describe it). Both are tested (tests/test_shading.py); docs/img/shading_lobes.png shows it.
 //
 // numpy twins: hairpass.shading.kk_specular, shift_tangent.
 #ifndef HP_KAJIYA_KAY_GLSL

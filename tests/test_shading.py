@@ -452,3 +452,19 @@ def test_skin_shading_colour_and_texture(gl, tmp_path):
         m = idx == i
         np.testing.assert_allclose(out[m, 0, :3], shading.shade_skin(P[m], N[m], uv[m], l, skin_t, images),
                                    atol=3e-3)
+
+
+def test_on_a_curved_sheet_the_primary_band_sits_tipward_the_secondary_rootward():
+    """The consequence for a picture (Scheuermann's slides describe it so): a lobe swung toward the root
+    lights hair whose tangent is turned further toward the eye, which on hair combed over a curve is
+    further toward the tips. Hair over a cylinder, roots at the top, eye and light in front."""
+    a = np.linspace(-1.2, 1.2, 2401).astype(np.float32)            # angle on the cylinder, root side > 0
+    n = len(a)
+    T = np.stack([np.zeros(n), -np.cos(a), np.sin(a)], 1).astype(np.float32)   # root (top) → tip
+    E = np.tile(np.array([0, 0, 1], np.float32), (n, 1))
+    L = np.tile(np.array([0, 0.35, 1], np.float32) / np.float32(np.hypot(0.35, 1)), (n, 1))
+    N = (E - np.sum(E * T, 1, keepdims=True) * T)
+    N = N / np.linalg.norm(N, axis=1, keepdims=True)
+    band = {s: a[np.argmax(shading.kk_specular(shading.shift_tangent(T, N, np.float32(s)), L, E, 200.0))]
+            for s in (0.0, 0.1, -0.15)}
+    assert band[0.1] < band[0.0] < band[-0.15]       # primary nearer the tips, secondary nearer the roots
