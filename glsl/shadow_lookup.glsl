@@ -1,5 +1,115 @@
-// Shadow lookup shared by hair and skin shading. STUB until issue 6 (deep shadow maps) lands:
-// every point is fully lit. Contract: the fraction of light `light` reaching `world_pos`, 1 lit, 0 shadowed.
+// shadow_lookup.glsl: the fraction of light `light`'s energy reaching a world point: 1 lit, 0 in shadow.
+//
+//     float hp_visibility(int light, vec3 world_pos, bool is_hair)
+//
+// Bound by hairpass.shadow.ShadowMaps.bind(program, first_unit) (two texture units; uniforms hp_shadow_*).
+// Every mode shares the same filter and bias:
+//
+// * Filter: a tent of radius hp_shadow_f[l].z texels (1: bilinear) over the texels round the point,
+//   each texel's visibility evaluated at the point's depth (percentage-closer filtering, Reeves 1987,
+//   applied to deep maps as Lokovic & Veach 2000 §5 do).
+// * Bias against self-shadow acne: the depth looked up is the point's, moved toward the light by
+//   bias x the world size of a texel at that depth (hp_shadow_f[l].x for hair, .y for skin). A hair
+//   ribbon faces the light, so it has one depth across its width; along it, its depth changes by at most
+//   about a texel per texel for a hair at 45 degrees, and the filter reads a texel either side: 1.5
+//   texels covers that without the shadow visibly leaving its caster (it moves a hair-width at most at
+//   the usual map sizes). The skin (any slope to the light) gets more.
+// * Modes (hp_shadow_i[l].x): 0 none, 1 deep shadow map (piecewise-linear V per texel, nodes in the
+//   pool), 2 depth map (z-depth method: 1 if nearer than the nearest occluder), 3 deep opacity map
+//   (Yuksel & Keyser 2008: optical depth in 4 layers past the nearest hair, V = exp(-tau)).
+// Points outside a map (or behind a spot light) are lit.
+#ifndef HP_SHADOW_MAX_LIGHTS
+#define HP_SHADOW_MAX_LIGHTS 8
+#endif
+
+uniform usampler2D hp_shadow_index;   // RG32UI atlas: each light's res x res texels from row hp_shadow_i.z
+uniform usampler2D hp_shadow_pool;    // R32UI: deep nodes (depth24 << 8 | value8), opacity layers (float bits)
+uniform int hp_shadow_count;
+uniform mat4 hp_shadow_M[HP_SHADOW_MAX_LIGHTS];      // world -> (xc, yc, depth, w)
+uniform ivec4 hp_shadow_i[HP_SHADOW_MAX_LIGHTS];     // mode, resolution, atlas row, pool base
+uniform vec4 hp_shadow_z[HP_SHADOW_MAX_LIGHTS];      // zmin, 1 / (zmax - zmin), texel0, texel1
+uniform vec4 hp_shadow_f[HP_SHADOW_MAX_LIGHTS];      // bias hair, bias skin (texels), filter radius, -
+uniform vec4 hp_shadow_layers[HP_SHADOW_MAX_LIGHTS]; // opacity: where each layer ends, past the front
+
+uint hp_shadow_node(uint i) {
+    int w = textureSize(hp_shadow_pool, 0).x;
+    return texelFetch(hp_shadow_pool, ivec2(int(i % uint(w)), int(i / uint(w))), 0).r;
+}
+
+// deep: V at quantised depth zq (24-bit units) in one texel's nodes
+float hp_shadow_deep(uvec2 e, float zq) {
+    uint off = e.x, cnt = e.y;
+    if (cnt == 0u) return 1.0;
+    uint lo = 0u, hi = cnt;   // first node deeper than zq
+    while (lo < hi) {
+        uint mid = (lo + hi) >> 1;
+        if (float(hp_shadow_node(off + mid) >> 8) > zq) hi = mid; else lo = mid + 1u;
+    }
+    if (lo == 0u) return 1.0;
+    uint a = hp_shadow_node(off + lo - 1u);
+    float va = float(a & 255u) / 255.0;
+    if (lo == cnt) return va;
+    uint b = hp_shadow_node(off + lo);
+    float za = float(a >> 8), zb = float(b >> 8);
+    return mix(va, float(b & 255u) / 255.0, (zq - za) / (zb - za));
+}
+
+float hp_shadow_opacity(int l, uvec2 e, uint texel, float z) {
+    float front = uintBitsToFloat(e.x), skin = uintBitsToFloat(e.y);
+    if (z >= skin) return 0.0;
+    if (z <= front) return 1.0;
+    uint b = uint(hp_shadow_i[l].w) + 4u * texel;
+    vec4 ends = hp_shadow_layers[l];
+    float tau = 0.0, start = 0.0, dz = z - front;
+    for (int k = 0; k < 4; ++k) {
+        float t = uintBitsToFloat(hp_shadow_node(b + uint(k)));
+        float end = ends[k];
+        if (dz < end || k == 3) {
+            tau += t * clamp((dz - start) / max(end - start, 1e-20), 0.0, 1.0);
+            break;
+        }
+        tau += t;
+        start = end;
+    }
+    return exp(-tau);
+}
+
+float hp_shadow_texel(int l, int mode, ivec2 p, float z, float zq) {
+    int res = hp_shadow_i[l].y;
+    if (p.x < 0 || p.y < 0 || p.x >= res || p.y >= res) return 1.0;
+    uvec2 e = texelFetch(hp_shadow_index, ivec2(p.x, p.y + hp_shadow_i[l].z), 0).rg;
+    if (mode == 1) return hp_shadow_deep(e, zq);
+    if (mode == 2) return z <= uintBitsToFloat(e.x) ? 1.0 : 0.0;
+    return hp_shadow_opacity(l, e, uint(p.y * res + p.x), z);
+}
+
 float hp_visibility(int light, vec3 world_pos, bool is_hair) {
-    return 1.0;
+    if (light < 0 || light >= hp_shadow_count) return 1.0;
+    int mode = hp_shadow_i[light].x;
+    if (mode == 0) return 1.0;
+    vec4 c = hp_shadow_M[light] * vec4(world_pos, 1.0);
+    if (c.w <= 1e-9) return 1.0;
+    float res = float(hp_shadow_i[light].y);
+    vec2 uv = c.xy / c.w * 0.5 + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return 1.0;
+    vec4 zz = hp_shadow_z[light];
+    vec4 f = hp_shadow_f[light];
+    float z = c.z - (is_hair ? f.x : f.y) * (zz.z + zz.w * c.z);
+    float zq = clamp((z - zz.x) * zz.y, 0.0, 1.0) * 16777215.0;
+    if (z < zz.x) return 1.0;   // nearer than anything in the map
+    vec2 pt = uv * res - 0.5;   // texel centres at integers
+    float r = f.z;
+    if (r <= 0.0) return hp_shadow_texel(light, mode, ivec2(floor(pt + 0.5)), z, zq);
+    ivec2 a = ivec2(ceil(pt - r)), b = ivec2(floor(pt + r));
+    float sum = 0.0, wsum = 0.0;
+    for (int y = a.y; y <= b.y; ++y) {
+        float wy = 1.0 - abs(float(y) - pt.y) / r;
+        for (int x = a.x; x <= b.x; ++x) {
+            float w = wy * (1.0 - abs(float(x) - pt.x) / r);
+            if (w <= 0.0) continue;
+            sum += w * hp_shadow_texel(light, mode, ivec2(x, y), z, zq);
+            wsum += w;
+        }
+    }
+    return wsum > 0.0 ? sum / wsum : 1.0;
 }

@@ -1,31 +1,161 @@
-"""Shadows for the renderer (Lokovic & Veach 2000, thesis §6.3) — the interface the renderer calls.
+"""Shadows for the renderer: deep shadow maps (Lokovic & Veach 2000, thesis §6.3), plus a PCF depth map
+(Reeves et al. 1987, the thesis' "z-depth method") and a deep opacity map (Yuksel & Keyser 2008) for
+comparison; every mode is read through the same lookup, ``glsl/shadow_lookup.glsl``.
 
-STUB until issue 6 lands: no light is shadowed. The contract the renderer relies on:
+The contract the renderer relies on:
 
 * ``build(ctx, scene, hairs, skin, frame) -> ShadowMaps``: one map per light in ``scene.lights``
-  (``skin`` is the frame's posed :class:`~hairpass.model.Mesh` or None).
+  (``skin`` is the frame's posed :class:`~hairpass.model.Mesh` or None). ``cache=path`` reuses maps
+  saved for the same lights and geometry (a re-render that only moves the camera), else saves them.
 * ``ShadowMaps.bind(program, first_unit) -> next_unit``: set the samplers/uniforms that
-  ``glsl/shadow_lookup.glsl`` declares, on texture units from ``first_unit``.
+  ``glsl/shadow_lookup.glsl`` declares, on texture units ``first_unit`` and ``first_unit + 1``.
 * ``glsl/shadow_lookup.glsl`` defines ``float hp_visibility(int light, vec3 world_pos, bool is_hair)``:
   the fraction of the light's energy reaching ``world_pos`` (1 lit, 0 in full shadow).
 * ``ShadowMaps.release()`` frees the GL objects.
+
+Per-light scene keys (``hairpass.scene.SCHEMA["light"]``): ``shadow``, ``shadow_resolution``,
+``shadow_error``, ``shadow_bias``, ``shadow_filter``, ``shadow_layer_depth``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import hashlib
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from . import deep, depthmap, lightspace, opacity, raster
+from .maps import LightMap, ShadowMaps
+
+__all__ = ["build", "build_light", "ShadowMaps", "LightMap", "load", "light_options", "maps_key"]
+
+log = logging.getLogger("hairpass.shadow")
+
+# defaults of the per-light keys this stage reads (declared with their meaning in scene.SCHEMA["light"])
+DEFAULTS = {"shadow_error": 0.01, "shadow_bias": 1.5, "shadow_filter": 1.0, "shadow_layer_depth": 0.0}
 
 
-@dataclass
-class ShadowMaps:
-    n_lights: int = 0
+def light_options(scene, i: int) -> dict:
+    """The shadow keys of light ``i``: the scene file's values, or the defaults."""
+    raw = {}
+    lights = (scene.sections or {}).get("light") if scene is not None else None
+    if lights and i < len(lights):
+        raw = lights[i]
+    opts = {k: (raw.get(k) if raw.get(k) is not None else v) for k, v in DEFAULTS.items()}
+    name = scene.lights[i].name
+    if not 0.0 <= opts["shadow_error"] < 0.5:
+        raise InputError(f"[[light]] {name}: shadow_error = {opts['shadow_error']}: must be in [0, 0.5)",
+                         scene.path or None)
+    for k in ("shadow_bias", "shadow_filter", "shadow_layer_depth"):
+        if opts[k] < 0:
+            raise InputError(f"[[light]] {name}: {k} = {opts[k]}: must be >= 0", scene.path or None)
+    return opts
 
-    def bind(self, program, first_unit: int = 0) -> int:
-        return first_unit
 
-    def release(self):
-        pass
+def _points(hairs, skin) -> tuple[np.ndarray, float]:
+    pts = []
+    pad = 0.0
+    if hairs is not None and len(hairs):
+        pts.append(hairs.P.reshape(-1, 3))
+        pad = 0.5 * float(hairs.width.max())
+    if skin is not None and len(skin.P):
+        pts.append(skin.P)
+    return (np.concatenate(pts) if pts else np.zeros((0, 3), np.float32)), pad
 
 
-def build(ctx, scene, hairs, skin=None, frame=None) -> ShadowMaps:
-    return ShadowMaps(len(scene.lights))
+def build_light(ctx, light, hairs, skin=None, options: dict | None = None, geom=None,
+                skin_tex=None, mode: str | None = None) -> LightMap:
+    """One light's map. ``mode`` overrides ``light.shadow`` (benchmarks compare modes on one scene)."""
+    opts = {**DEFAULTS, **(options or {})}
+    mode = mode or light.shadow
+    m = LightMap(light.name, mode, None, float(opts["shadow_bias"]), 2.0 * float(opts["shadow_bias"]),
+                 float(opts["shadow_filter"]), float(opts["shadow_error"]))
+    if mode == "none":
+        return m
+    t0 = time.perf_counter()
+    pts, pad = _points(hairs, skin)
+    m.frame = lightspace.fit(light, pts, pad)
+    own_geom = geom is None
+    if own_geom:
+        geom = raster.Geometry(ctx, hairs, skin)
+    own_skin = skin_tex is None and geom.has_skin
+    try:
+        if own_skin:
+            skin_tex = raster.nearest_depth(ctx, geom, m.frame, "skin")
+        if mode == "deep":
+            r = deep.build(ctx, geom, m.frame, m.eps, skin_tex, key=(light.name, m.frame.resolution))
+            m.index, m.pool = r.index, r.pool
+            m.stats.update(fragments=r.fragments, passes=r.passes, nodes=int(len(r.pool)))
+        elif mode == "depth":
+            m.index = depthmap.build(ctx, geom, m.frame, skin_tex)
+        elif mode == "opacity":
+            d = float(opts["shadow_layer_depth"]) or opacity.default_layer_depth(hairs)
+            m.index, m.pool, m.layers = opacity.build(ctx, geom, m.frame, d, skin_tex)
+        else:
+            raise InputError(f"[[light]] {light.name}: shadow = '{mode}': expected deep, depth, opacity or none")
+    finally:
+        if own_skin and skin_tex is not None:
+            skin_tex.release()
+        if own_geom:
+            geom.release()
+    m.stats.update(seconds=time.perf_counter() - t0, bytes=m.nbytes)
+    log.info("shadow %s (%s, %d²): %.3f s, %.1f MB", light.name, mode, m.frame.resolution,
+             m.stats["seconds"], m.nbytes / 1e6)
+    return m
+
+
+def maps_key(scene, hairs, skin) -> str:
+    """A digest of everything the maps depend on (lights' shadow keys, hair, skin): a cache key."""
+    h = hashlib.sha256()
+    for i, light in enumerate(scene.lights):
+        h.update(repr((light.name, light.type, light.direction.tolist(), light.position.tolist(),
+                       light.cone_angle, light.penumbra, light.shadow, light.shadow_resolution,
+                       sorted(light_options(scene, i).items()))).encode())
+    for a in ((hairs.P, hairs.width, hairs.opacity) if hairs is not None else ()):
+        h.update(np.ascontiguousarray(a).tobytes())
+    if skin is not None:
+        h.update(np.ascontiguousarray(skin.P).tobytes())
+        h.update(np.ascontiguousarray(skin.triangles).tobytes())
+    return h.hexdigest()[:32]
+
+
+def build(ctx, scene, hairs, skin=None, frame=None, cache=None) -> ShadowMaps:
+    """The shadow maps of every light of ``scene`` for this frame's ``hairs`` and ``skin``.
+
+    ``cache``: a path (``####`` is replaced by ``frame``): maps saved there for the same key are loaded
+    instead of built; otherwise the built maps are saved there.
+    """
+    key = None
+    if cache is not None:
+        from ..files import frame_path, has_pattern
+
+        cache = frame_path(cache, frame if has_pattern(cache) else None)
+        key = maps_key(scene, hairs, skin)
+        if Path(cache).is_file():
+            try:
+                maps = ShadowMaps.load(cache, ctx, key)
+                log.info("shadow maps reused from %s", cache)
+                return maps
+            except InputError as e:
+                log.info("shadow cache %s not used: %s", cache, e)
+    lights = []
+    if any(light.shadow != "none" for light in scene.lights):
+        geom = raster.Geometry(ctx, hairs, skin)
+        try:
+            for i, light in enumerate(scene.lights):
+                lights.append(build_light(ctx, light, hairs, skin, light_options(scene, i), geom))
+        finally:
+            geom.release()
+    else:
+        lights = [LightMap(light.name, "none", None) for light in scene.lights]
+    maps = ShadowMaps(lights, ctx)
+    if cache is not None:
+        maps.save(cache, key)
+    return maps
+
+
+def load(path, ctx=None, key: str | None = None) -> ShadowMaps:
+    return ShadowMaps.load(path, ctx, key)

@@ -1,0 +1,17 @@
+#version 430
+// shadow_probe.comp.glsl: hp_visibility at a list of world points (tests and benchmarks call the very
+// function the renderer's shaders include).
+layout(local_size_x = 64) in;
+#include "shadow_lookup.glsl"
+
+layout(std430, binding = 0) readonly buffer HpProbeIn { vec4 hp_probe_points[]; };   // xyz, w: is_hair
+layout(std430, binding = 1) writeonly buffer HpProbeOut { float hp_probe_v[]; };
+uniform int hp_probe_light;
+uniform uint hp_probe_n;
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= hp_probe_n) return;
+    vec4 p = hp_probe_points[i];
+    hp_probe_v[i] = hp_visibility(hp_probe_light, p.xyz, p.w > 0.5);
+}

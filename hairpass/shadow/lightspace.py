@@ -1,0 +1,128 @@
+"""The shadow map's frame for one light: which world points land on which texel, at which depth.
+
+A distant light gets an orthographic map fitted to the points it must shadow (the hair's control
+points and the skin's vertices); a spot light a perspective map from its position, fitted to the same
+points inside its cone. Both are one (4, 4) matrix ``M`` (world -> ``(xc, yc, depth, w)``):
+
+* texel coordinates: ``uv = (xc / w) * 0.5 + 0.5`` in [0, 1]², times the resolution;
+* ``depth``: the linear distance along the light's axis (never divided by w), so that biases and
+  the deep map's nodes are in world units, the same for both kinds;
+* ``w``: 1 for distant lights, the depth for spot lights.
+
+``texel(depth) = texel0 + texel1 * depth`` is the world size of one texel at a depth (constant for a
+distant light, growing with depth for a spot), the unit of the lookup's bias and filter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+# Texels of border kept round the fitted points: the lookup's filter reads neighbours.
+BORDER_TEXELS = 3.0
+
+
+@dataclass(frozen=True)
+class LightFrame:
+    """M: (4, 4) float64 world -> (xc, yc, depth, w); resolution: texels per side;
+    zmin, zmax: the depth range the map's nodes are quantised over; texel0, texel1: see module doc;
+    kind: 'distant' or 'spot'; direction: (3,) float64 unit direction the light travels."""
+
+    M: np.ndarray
+    resolution: int
+    zmin: float
+    zmax: float
+    texel0: float
+    texel1: float
+    kind: str
+    direction: np.ndarray
+
+    def project(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World points (N, 3) -> (texel x, texel y, depth), each (N,) float64; texel centres at i + 0.5.
+
+        Points behind a spot light get NaN texel coordinates."""
+        P = np.asarray(P, np.float64).reshape(-1, 3)
+        c = P @ self.M[:3, :3].T + self.M[:3, 3]
+        w = P @ self.M[3, :3] + self.M[3, 3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ok = w > 1e-9
+            x = np.where(ok, (c[:, 0] / w * 0.5 + 0.5) * self.resolution, np.nan)
+            y = np.where(ok, (c[:, 1] / w * 0.5 + 0.5) * self.resolution, np.nan)
+        return x, y, c[:, 2]
+
+    def texel(self, depth) -> np.ndarray:
+        return self.texel0 + self.texel1 * np.asarray(depth, np.float64)
+
+
+def _basis(forward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors completing ``forward`` to a right-handed frame (s, u, forward)."""
+    helper = np.array([0.0, 1.0, 0.0]) if abs(forward[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    s = np.cross(helper, forward)
+    s /= np.linalg.norm(s)
+    u = np.cross(forward, s)
+    return s, u
+
+
+def fit(light, points: np.ndarray, pad: float = 0.0) -> LightFrame:
+    """The frame of ``light`` (a :class:`hairpass.scene.Light`) fitted to ``points`` (N, 3).
+
+    ``pad``: world distance every point may reach beyond itself (half the widest hair).
+    """
+    res = int(light.shadow_resolution)
+    if not 8 <= res <= 16384:
+        raise InputError(f"[[light]] {light.name}: shadow_resolution = {res}: must be in 8..16384")
+    f = np.asarray(light.direction, np.float64)
+    f = f / np.linalg.norm(f)
+    s, u = _basis(f)
+    P = np.asarray(points, np.float64).reshape(-1, 3)
+    if len(P) == 0:
+        P = np.zeros((1, 3))
+    if light.type == "distant":
+        a, b, d = P @ s, P @ u, P @ f
+        cs, cu = 0.5 * (a.max() + a.min()), 0.5 * (b.max() + b.min())
+        half = 0.5 * max(a.max() - a.min(), b.max() - b.min()) + pad
+        half = max(half, 1e-6)
+        # keep BORDER_TEXELS texels free on each side: half * (1 - 2 B / res) = fitted half
+        half = half / (1.0 - 2.0 * BORDER_TEXELS / res)
+        zmin, zmax = d.min() - pad, d.max() + pad
+        span = max(zmax - zmin, 1e-6)
+        zmin, zmax = zmin - 0.01 * span - 1e-6, zmax + 0.01 * span + 1e-6
+        M = np.zeros((4, 4))
+        M[0, :3], M[0, 3] = s / half, -cs / half
+        M[1, :3], M[1, 3] = u / half, -cu / half
+        M[2, :3], M[2, 3] = f, -zmin   # depth measured from zmin: the map's depths start at 0
+        M[3, 3] = 1.0
+        return LightFrame(M, res, 0.0, zmax - zmin, 2.0 * half / res, 0.0, "distant", f)
+    if light.type == "spot":
+        pos = np.asarray(light.position, np.float64)
+        rel = P - pos
+        d = rel @ f
+        front = d > 1e-6
+        outer = np.radians(0.5 * light.cone_angle + light.penumbra)
+        if not 0 < outer < np.radians(89.0):
+            raise InputError(f"[[light]] {light.name}: cone_angle/2 + penumbra = {np.degrees(outer):.1f} "
+                             "degrees: must be below 89 for a perspective shadow map")
+        t_cone = np.tan(outer)
+        if front.any():
+            dd = d[front]
+            # the widest the points reach, as a tangent (pad widens the near ones most)
+            tx = np.abs(rel[front] @ s) + pad
+            ty = np.abs(rel[front] @ u) + pad
+            t_fit = float(max((tx / dd).max(), (ty / dd).max()))
+            zmin, zmax = float(dd.min() - pad), float(dd.max() + pad)
+        else:
+            t_fit, zmin, zmax = t_cone, 0.01, 1.0
+        t = min(t_cone, t_fit) / (1.0 - 2.0 * BORDER_TEXELS / res)
+        zmin = max(zmin, 1e-3 * max(zmax, 1e-3))
+        span = max(zmax - zmin, 1e-6)
+        zmin, zmax = max(zmin - 0.01 * span, 1e-4), zmax + 0.01 * span + 1e-6
+        M = np.zeros((4, 4))
+        M[0, :3], M[0, 3] = s / t, -(s @ pos) / t
+        M[1, :3], M[1, 3] = u / t, -(u @ pos) / t
+        M[2, :3], M[2, 3] = f, -(f @ pos)
+        M[3, :3], M[3, 3] = f, -(f @ pos)
+        return LightFrame(M, res, zmin, zmax, 0.0, 2.0 * t / res, "spot", f)
+    raise InputError(f"[[light]] {light.name}: type = '{light.type}': expected 'distant' or 'spot'")

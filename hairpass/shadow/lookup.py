@@ -1,0 +1,112 @@
+"""The shadow lookup on the CPU: ``glsl/shadow_lookup.glsl``'s hp_visibility in numpy, for tests and
+tools. Same filter, same bias, same modes, in float64 (the GPU's float32 differs by rounding only).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .deep import Z_QUANTUM
+from .maps import LightMap
+
+
+def visibility(m: LightMap, P, is_hair: bool = True) -> np.ndarray:
+    P = np.asarray(P, np.float64).reshape(-1, 3)
+    n = len(P)
+    out = np.ones(n)
+    if m.mode == "none" or m.index is None:
+        return out
+    f = m.frame
+    res = f.resolution
+    x, y, depth = f.project(P)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(x) & (x >= 0) & (x <= res) & (y >= 0) & (y <= res)
+    z = depth - (m.bias if is_hair else m.skin_bias) * f.texel(depth)
+    ok &= z >= f.zmin
+    zq = np.clip((z - f.zmin) / (f.zmax - f.zmin), 0, 1) * 16777215.0
+    idx = np.nonzero(ok)[0]
+    if not len(idx):
+        return out
+    px, py, z, zq = x[idx] - 0.5, y[idx] - 0.5, z[idx], zq[idx]
+    r = float(m.filter)
+    if r <= 0:
+        out[idx] = _texel(m, np.floor(px + 0.5).astype(np.int64), np.floor(py + 0.5).astype(np.int64), z, zq)
+        return out
+    R = int(np.ceil(r))
+    fx, fy = np.floor(px).astype(np.int64), np.floor(py).astype(np.int64)
+    s = np.zeros(len(idx))
+    ws = np.zeros(len(idx))
+    for dy in range(-R, R + 2):
+        ty = fy + dy
+        wy = 1.0 - np.abs(ty - py) / r
+        for dx in range(-R, R + 2):
+            tx = fx + dx
+            w = wy * (1.0 - np.abs(tx - px) / r)
+            use = (wy > 0) & (w > 0)
+            if not use.any():
+                continue
+            v = _texel(m, tx[use], ty[use], z[use], zq[use])
+            s[use] += w[use] * v
+            ws[use] += w[use]
+    out[idx] = np.where(ws > 0, s / np.maximum(ws, 1e-300), 1.0)
+    return out
+
+
+def _texel(m: LightMap, tx, ty, z, zq) -> np.ndarray:
+    res = m.frame.resolution
+    v = np.ones(len(tx))
+    inside = (tx >= 0) & (ty >= 0) & (tx < res) & (ty < res)
+    if not inside.any():
+        return v
+    e = m.index[ty[inside], tx[inside]]
+    zi, zqi = z[inside], zq[inside]
+    if m.mode == "deep":
+        v[inside] = _deep(m.pool, e[:, 0].astype(np.int64), e[:, 1].astype(np.int64), zqi)
+    elif m.mode == "depth":
+        v[inside] = (zi <= e[:, 0].view(np.float32)).astype(np.float64)
+    else:
+        v[inside] = _opacity(m, e, (ty[inside] * res + tx[inside]).astype(np.int64), zi)
+    return v
+
+
+def _deep(pool, off, cnt, zq) -> np.ndarray:
+    lo = np.zeros_like(cnt)
+    hi = cnt.copy()
+    while True:
+        active = lo < hi
+        if not active.any():
+            break
+        mid = (lo + hi) >> 1
+        node = pool[np.where(active, off + mid, 0)] if len(pool) else np.zeros(len(mid), np.uint32)
+        deeper = (node >> 8).astype(np.float64) > zq
+        hi = np.where(active & deeper, mid, hi)
+        lo = np.where(active & ~deeper, mid + 1, lo)
+    v = np.ones(len(cnt))
+    has = lo > 0
+    a = pool[np.where(has, off + lo - 1, 0)] if len(pool) else np.zeros(len(lo), np.uint32)
+    va = (a & 255).astype(np.float64) / 255.0
+    v = np.where(has, va, 1.0)
+    mid = has & (lo < cnt)
+    if mid.any():
+        b = pool[off[mid] + lo[mid]]
+        za, zb = (a[mid] >> 8).astype(np.float64), (b >> 8).astype(np.float64)
+        v[mid] = va[mid] + ((b & 255) / 255.0 - va[mid]) * (zq[mid] - za) / (zb - za)
+    return v
+
+
+def _opacity(m: LightMap, e, texel, z) -> np.ndarray:
+    front = e[:, 0].view(np.float32).astype(np.float64)
+    skin = e[:, 1].view(np.float32).astype(np.float64)
+    layers = m.pool.view(np.float32).reshape(-1, 4)[texel].astype(np.float64)
+    ends = m.layers.astype(np.float64)
+    starts = np.concatenate([[0.0], ends[:-1]])
+    dz = z - front
+    tau = np.zeros(len(z))
+    for k in range(4):
+        frac = np.clip((dz - starts[k]) / max(ends[k] - starts[k], 1e-20), 0, 1)
+        if k == 3:
+            frac = np.where(dz >= starts[k], np.clip((dz - starts[k]) / max(ends[k] - starts[k], 1e-20), 0, 1), 0)
+        tau += layers[:, k] * frac
+    v = np.exp(-tau)
+    v = np.where(z <= front, 1.0, v)
+    return np.where(z >= skin, 0.0, v)

@@ -1,0 +1,33 @@
+"""hp_visibility on the GPU at arbitrary world points, through ``glsl/shadow_probe.comp.glsl``, which
+includes the renderer's very lookup: for tests, benchmarks and tools that check a map without a render.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import raster
+from .maps import ShadowMaps
+
+
+def visibility(ctx, maps: ShadowMaps, light, P, is_hair: bool = True) -> np.ndarray:
+    """(N,) float32 visibility of world points P (N, 3) from light (index or name)."""
+    P = np.asarray(P, np.float32).reshape(-1, 3)
+    n = len(P)
+    if n == 0:
+        return np.zeros(0, np.float32)
+    prog = raster.compute_program(ctx, "shadow_probe.comp.glsl")
+    pts = np.concatenate([P, np.full((n, 1), 1.0 if is_hair else 0.0, np.float32)], axis=1)
+    src = ctx.buffer(pts.tobytes())
+    dst = ctx.buffer(reserve=4 * n)
+    src.bind_to_storage_buffer(0)
+    dst.bind_to_storage_buffer(1)
+    maps.bind(prog, 0)
+    raster.set_uniform(prog, "hp_probe_light", maps.index_of(light))
+    raster.set_uniform(prog, "hp_probe_n", n)
+    prog.run((n + 63) // 64)
+    ctx.memory_barrier()
+    out = np.frombuffer(dst.read(), np.float32).copy()
+    src.release()
+    dst.release()
+    return out

@@ -1,0 +1,129 @@
+"""Saving shadow maps: one multi-part OpenEXR file, a part per light (the paper's "deep shadow file").
+
+OpenEXR's Python bindings (3.x) write deep data, so a deep map is a ``deepscanline`` part: each texel's
+samples are its nodes, nearest first, with channels
+
+* ``Z`` (float32): the node's depth from the light, world units (as deep compositors read it);
+* ``V`` (float32): the visibility at that depth; V is linear in Z between samples (two samples at one
+  Z are a step). This is not OpenEXR's own meaning of deep alpha, so it is named V, not A;
+* ``hpNode`` (uint32): the node as stored (depth24 << 8 | value8), which the loader reads back exactly.
+
+A depth map is a flat part with ``Z`` (+inf where nothing); an opacity map a flat part with ``Z`` (the
+nearest hair), ``skinZ`` and ``tau0``..``tau3`` (each layer's optical depth). Every part carries the
+light's frame and lookup settings as JSON in the string attribute ``hairpassShadow``, and the file
+the caller's key (e.g. a digest of the scene's lights and geometry) in ``hairpassShadowKey``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from ..errors import InputError
+from ..files import atomic_path
+from .deep import decode
+from .lightspace import LightFrame
+from .maps import LightMap, ShadowMaps
+
+FORMAT = 1
+
+
+def _meta(m: LightMap) -> str:
+    f = m.frame
+    d = {"format": FORMAT, "name": m.name, "mode": m.mode, "bias": m.bias, "skin_bias": m.skin_bias,
+         "filter": m.filter, "eps": m.eps, "layers": [float(x) for x in m.layers]}
+    if f is not None:
+        d["frame"] = {"M": f.M.tolist(), "resolution": f.resolution, "zmin": f.zmin, "zmax": f.zmax,
+                      "texel0": f.texel0, "texel1": f.texel1, "kind": f.kind, "direction": f.direction.tolist()}
+    return json.dumps(d)
+
+
+def save(path, maps: ShadowMaps, key: str = ""):
+    import OpenEXR
+
+    if not maps.lights:
+        raise InputError("no shadow maps to save (the scene has no lights)", path)
+    size = max([m.frame.resolution for m in maps.lights if m.frame is not None] + [1])
+    window = (np.array([0, 0], np.int32), np.array([size - 1, size - 1], np.int32))
+    parts = []
+    for m in maps.lights:
+        header = {"displayWindow": window, "hairpassShadow": _meta(m), "hairpassShadowKey": key}
+        res = m.frame.resolution if m.frame is not None else 1
+        if m.mode == "deep":
+            header.update(type=OpenEXR.deepscanline, compression=OpenEXR.ZIPS_COMPRESSION)
+            off, cnt = m.index[..., 0].reshape(-1).astype(np.int64), m.index[..., 1].reshape(-1).astype(np.int64)
+            order = np.argsort(off, kind="stable")   # the pool is in texel order; split it by counts
+            assert np.array_equal(order, np.arange(len(off))) or not cnt.any()
+            z, v = decode(m.pool, m.frame)
+            cuts = np.cumsum(cnt)[:-1]
+            chans = {}
+            for name, arr in (("Z", z.astype(np.float32)), ("V", v.astype(np.float32)), ("hpNode", m.pool)):
+                cell = np.empty(res * res, dtype=object)
+                cell[:] = np.split(arr, cuts)
+                chans[name] = cell.reshape(res, res)
+        else:
+            header.update(type=OpenEXR.scanlineimage, compression=OpenEXR.ZIP_COMPRESSION)
+            if m.mode == "depth":
+                chans = {"Z": m.index[..., 0].view(np.float32).copy()}
+            elif m.mode == "opacity":
+                tau = m.pool.view(np.float32).reshape(res, res, 4)
+                chans = {"Z": m.index[..., 0].view(np.float32).copy(),
+                         "skinZ": m.index[..., 1].view(np.float32).copy(),
+                         **{f"tau{k}": np.ascontiguousarray(tau[..., k]) for k in range(4)}}
+            else:
+                chans = {"Z": np.zeros((res, res), np.float32)}
+        parts.append(OpenEXR.Part(header, chans, m.name))
+    with atomic_path(path, suffix=".exr") as tmp:
+        OpenEXR.File(parts).write(str(tmp))
+
+
+def load(path, ctx=None, key: str | None = None) -> ShadowMaps:
+    """Read a file :func:`save` wrote; with ``key``, raise InputError unless it was saved with that key."""
+    import OpenEXR
+
+    try:
+        f = OpenEXR.File(str(path))
+    except Exception as e:
+        raise InputError(f"cannot read shadow maps: {e}", path) from e
+    lights = []
+    for part in f.parts:
+        h = part.header
+        if "hairpassShadow" not in h:
+            raise InputError(f"part '{part.name()}' is not a hairpass shadow map (no hairpassShadow attribute)", path)
+        if key is not None and h.get("hairpassShadowKey") != key:
+            raise InputError("the shadow maps were saved for other lights or geometry (key differs): "
+                             "build them again", path)
+        d = json.loads(h["hairpassShadow"])
+        if d.get("format") != FORMAT:
+            raise InputError(f"shadow map format {d.get('format')}, this hairpass reads {FORMAT}", path)
+        fr = d.get("frame")
+        frame = None
+        if fr is not None:
+            frame = LightFrame(np.array(fr["M"], np.float64), int(fr["resolution"]), float(fr["zmin"]),
+                               float(fr["zmax"]), float(fr["texel0"]), float(fr["texel1"]), fr["kind"],
+                               np.array(fr["direction"], np.float64))
+        m = LightMap(d["name"], d["mode"], frame, d["bias"], d["skin_bias"], d["filter"], d["eps"],
+                     layers=np.array(d["layers"], np.float32))
+        ch = part.channels
+        if d["mode"] == "deep":
+            cells = ch["hpNode"].pixels.reshape(-1)
+            cnt = np.fromiter((0 if c is None else len(c) for c in cells), np.int64, len(cells))
+            pool = [c for c in cells if c is not None and len(c)]
+            m.pool = np.concatenate(pool).astype(np.uint32) if pool else np.zeros(0, np.uint32)
+            off = np.zeros(len(cnt), np.int64)
+            np.cumsum(cnt[:-1], out=off[1:])
+            res = frame.resolution
+            m.index = np.stack([off, cnt], axis=1).astype(np.uint32).reshape(res, res, 2)
+        elif d["mode"] == "depth":
+            z = np.ascontiguousarray(ch["Z"].pixels, np.float32)
+            m.index = np.zeros(z.shape + (2,), np.uint32)
+            m.index[..., 0] = z.view(np.uint32)
+        elif d["mode"] == "opacity":
+            z = np.ascontiguousarray(ch["Z"].pixels, np.float32)
+            s = np.ascontiguousarray(ch["skinZ"].pixels, np.float32)
+            m.index = np.stack([z.view(np.uint32), s.view(np.uint32)], axis=-1)
+            tau = np.stack([np.asarray(ch[f"tau{k}"].pixels, np.float32) for k in range(4)], axis=-1)
+            m.pool = np.ascontiguousarray(tau).reshape(-1).view(np.uint32)
+        lights.append(m)
+    return ShadowMaps(lights, ctx)
