@@ -39,6 +39,10 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "colour": ("colour", [1.0, 1.0, 1.0], "linear RGB"),
         "shadow": ("str", "deep", "'deep', 'depth' (PCF), 'opacity' (deep opacity map) or 'none'"),
         "shadow_resolution": ("int", 1024, "shadow map size in texels"),
+        "shadow_error": ("float", 0.01, "deep: compression tolerance of V(z), in [0, 0.5) (0: lossless)"),
+        "shadow_bias": ("float", 1.5, "lookup depth bias toward the light, texels (skin: twice)"),
+        "shadow_filter": ("float", 1.0, "lookup tent filter radius, texels (1: bilinear; 0: nearest)"),
+        "shadow_layer_depth": ("float", 0.0, "opacity: depth of the 4 layers (0: the longest hair)"),
     },
     "skin": {
         "obj": ("str", None, "animated skin, one OBJ per frame (#### pattern) or a plain name"),
