@@ -654,3 +654,17 @@ def _stand_in(ctx) -> ShadingMaps:
     if hit is None or hit[0] is not ctx:
         hit = _STAND_INS[key] = (ctx, ShadingMaps(ctx))
     return hit[1]
+
+
+def parameter_table() -> str:
+    """The [shading] parameters as a Markdown table (docs/shading.md holds it; a test keeps them equal)."""
+    lines = ["| key | type | default | range | meaning |", "|---|---|---|---|---|"]
+    for key, (kind, default, rng, meaning) in PARAMS.items():
+        if rng is None:
+            r = "path" if kind == "str" else ""
+        else:
+            lo, hi = (f"{x:g}" if isinstance(x, float) else x for x in rng)
+            r = f"≥ {lo}" if hi is None else f"[{lo}, {hi}]"
+        d = "—" if default is None else (f"{default}" if not isinstance(default, float) else f"{default:g}")
+        lines.append(f"| `{key}` | {kind} | {d} | {r} | {meaning} |")
+    return "\n".join(lines) + "\n"

@@ -82,3 +82,10 @@ def test_sample_map_is_bilinear_at_texel_centres_and_repeats():
     np.testing.assert_allclose(shading.sample_map(img, centres + 1)[:, 0], np.arange(12), atol=1e-5)
     mid = shading.sample_map(img, np.array([[0.25, 0.5 / 3]], np.float32))[0, 0]   # between texels 0 and 1
     assert mid == pytest.approx(0.5)
+
+
+def test_the_docs_table_is_the_parameter_table():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "shading.md").read_text()
+    assert shading.parameter_table() in doc
