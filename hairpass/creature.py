@@ -73,21 +73,22 @@ def make(resolution: int = 64) -> Creature:
     """Build the creature; ``resolution`` is the marching-cubes grid along its length (64 → ~9k triangles)."""
     from skimage.measure import marching_cubes
 
+    from .obj import vertex_normals
+
     lo, hi = np.array([-1.15, -0.15, -0.45]), np.array([1.15, 1.25, 0.45])
     step = (hi[0] - lo[0]) / resolution
     axes = [np.arange(lo[i], hi[i] + step, step) for i in range(3)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
-    verts, faces, normals, _ = marching_cubes(_sdf(grid), level=0.0, spacing=(step,) * 3,
+    verts, faces, _, _ = marching_cubes(_sdf(grid), level=0.0, spacing=(step,) * 3,
                                               gradient_direction="ascent", allow_degenerate=False)
     P = (verts + lo).astype(np.float32)
-    N = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-    # marching_cubes winds faces for the gradient; we want counter-clockwise seen from outside (+N)
+    # wind every triangle counter-clockwise seen from outside: the closed surface's signed volume is > 0
     tris = faces.astype(np.int32)
-    fn = np.cross(P[tris[:, 1]] - P[tris[:, 0]], P[tris[:, 2]] - P[tris[:, 0]])
-    if np.sum(np.einsum("ij,ij->i", fn, N[tris].mean(1))) < 0:
+    a, b, c = (P[tris[:, i]].astype(np.float64) for i in range(3))
+    if np.einsum("ij,ij->i", a, np.cross(b, c)).sum() < 0:
         tris = tris[:, [0, 2, 1]]
     uv = _spherical_uv(P, tris)
-    rest = Mesh(P=P, N=N.astype(np.float32), triangles=tris, uv=uv, face=np.arange(len(tris), dtype=np.int32))
+    rest = Mesh(P=P, N=vertex_normals(P, tris), triangles=tris, uv=uv, face=np.arange(len(tris), dtype=np.int32))
     x = P[:, 0]
     w_head = _smoothstep(0.30, 0.50, x)
     w_tail = _smoothstep(-0.50, -0.70, x) * np.clip((P[:, 1] - 0.45) / 0.2, 0, 1)

@@ -68,7 +68,8 @@ def load(name: str, defines: dict | None = None, root: Path | None = None) -> So
                     out.append(f"#define {k} {_define_value(v)}")
                 out.append(f"#line {i + 1} {fid}")
             else:
-                out.append(line)
+                # moderngl expands `#include "x"` itself, even inside comments: defuse what we did not expand
+                out.append(line.replace("#include", "# include") if "#include" in line else line)
 
     emit(name, ())
     if not have_version:

@@ -92,3 +92,11 @@ def test_context_is_gl43_and_says_its_renderer(gl):
     from hairpass.gl import renderer
 
     assert gl.version_code >= 430 and renderer(gl) != "unknown"
+
+
+def test_include_in_a_comment_is_not_expanded_again(gl, tmp_path, monkeypatch):
+    # moderngl would try to expand `#include "x"` found in a comment: the loader defuses it
+    (tmp_path / "c.comp.glsl").write_text('#version 430\n// call it with #include "nowhere.glsl"\n'
+                                          "layout(local_size_x = 1) in;\nvoid main() {}\n")
+    monkeypatch.setattr(glsl, "shader_dir", lambda: tmp_path)
+    glsl.compute(gl, "c.comp.glsl").release()
