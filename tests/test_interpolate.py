@@ -159,6 +159,8 @@ def test_bad_density_is_an_input_error():
         interpolate(ch)
     with pytest.raises(InputError, match="clump"):
         InterpolateOptions(clump=2).check()
+    with pytest.raises(InputError, match="not available yet"):
+        interpolate(one_triangle(), InterpolateOptions(params=True))
 
 
 # ---- modes -------------------------------------------------------------------------------------

@@ -122,8 +122,10 @@ def iter_interpolate(ch: ControlHairs, options: InterpolateOptions | None = None
     clump_steps = modes.clump_n(ch.rest_area, o.clump_size) if o.clump > 0 else None
     grow = None
     if o.params:
-        from .params import grower
-        grow = grower(ch, o)
+        # §5.4's parameter-space mode needs hairpass.groom's vectorised grow wired to interpolated
+        # parameters and per-hair randomness: not built yet, so say so rather than fall back silently
+        raise InputError("parameter-space interpolation (params / --params) is not available yet; "
+                         "interpolate the control hairs' CVs (leave the option off)")
     need_bary = bool(o.smooth_roots) or o.clump > 0 or grow is not None
     if o.backend == "jit":
         from . import kernel
