@@ -85,10 +85,11 @@ def main():
         ctx = gl.shared_context()
         print(f"GL_RENDERER: {gl.renderer(ctx)}{' (software)' if gl.is_software(ctx) else ''}")
         # warm-up: shader compiles and the Dr.Jit kernel are not part of the figures
-        shots.render_shot(scene, tmp / "warm.####.exr", frames[:1], cache=False, progress=False)
+        warm = shots.render_shot(scene, tmp / "warm.####.exr", frames[:1], cache=False, progress=False)
+        warm.raise_for_failures()
 
         serial = shots.render_shot(scene, tmp / "serial" / "f.####.exr", frames, cache=False, progress=False)
-        assert serial.ok, serial.failed[:1]
+        serial.raise_for_failures()
         per_serial = serial.seconds / len(frames)
         print(f"serial:          {per_serial:6.2f} s/frame  ({serial.seconds:.1f} s for {len(frames)})   1.00x")
 

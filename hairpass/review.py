@@ -108,10 +108,11 @@ def rgbe(img: np.ndarray) -> np.ndarray:
     """
     v = np.maximum(img, 0).astype(np.float32)
     top = v.max(axis=-1)
-    mant, exp = np.frexp(top)  # top = mant · 2^exp, mant in [0.5, 1)
-    scale = np.where(top > 1e-38, mant * 256.0 / np.maximum(top, 1e-38), 0.0)
+    live = top > 1e-30  # smaller is stored as 0 (RGBE's exponent byte reaches 2^-128)
+    _, exp = np.frexp(np.where(live, top, 1.0))  # top = mant · 2^exp, mant in [0.5, 1)
+    scale = np.where(live, np.ldexp(np.float32(256.0), -exp), 0.0)  # = mant · 256 / top
     m = np.clip(np.floor(v * scale[..., None]), 0, 255).astype(np.uint8)
-    e = np.where(top > 1e-38, np.clip(exp + 128, 1, 255), 0).astype(np.uint8)
+    e = np.where(live, np.clip(exp + 128, 1, 255), 0).astype(np.uint8)
     right = np.zeros_like(m)
     right[..., 0] = e
     return np.concatenate([m, right], axis=1)

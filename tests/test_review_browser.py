@@ -108,3 +108,11 @@ def test_page_shows_every_pass_plays_and_exposes(browser, tmp_path):
     page.screenshot(path=str(tmp_path / "review.png"))
     assert errors == []
     shutil.copy(tmp_path / "review.png", Path("/tmp") / "hairpass_review_test.png")
+
+
+def test_single_render_has_no_wipe(browser, tmp_path):
+    write_frames(tmp_path, frames=(1, 2))
+    assert run_cli("review", tmp_path)[0] == 0
+    page, errors = open_page(browser, tmp_path / "review.html")
+    assert not page.is_visible("#wipe") and page.is_visible("#exposure")
+    assert errors == []

@@ -45,8 +45,9 @@ class ShotResult:
             return
         names = ", ".join("still" if r.frame is None else str(r.frame) for r in bad)
         first = bad[0]
+        reason = (first.message.strip().splitlines() or ["no reason given"])[0]  # the full one was printed per frame
         raise RenderError(f"{len(bad)} of {len(self.results)} frames failed: {names} "
-                          f"(frame {first.frame}: {first.message})")
+                          f"(frame {first.frame}: {reason})")
 
 
 def _cache_arg(cache):
