@@ -145,3 +145,15 @@ def test_curves_loader_by_extension(tmp_path):
         curves.load(tmp_path / "missing.hair")
     both = curves.load_all([tmp_path / "a.hair", tmp_path / "a.hair"])
     assert len(both) == 2 * len(curves.load(tmp_path / "a.hair"))
+
+
+@pytest.mark.parametrize("ext", [".usda", ".usdc", ".rib"])
+def test_curves_loader_reads_usd_and_rib(tmp_path, ext):
+    from hairpass import rib, usd
+
+    rng = np.random.default_rng(7)
+    src = Hairs.from_arrays(rng.normal(size=(6, 4, 3)), width=[0.02, 0.005], colour=[[0.2, 0.1, 0.05], [0.6, 0.5, 0.3]])
+    (rib.write if ext == ".rib" else usd.write)(tmp_path / f"h{ext}", src)
+    back = curves.load(tmp_path / f"h{ext}")
+    np.testing.assert_allclose(back.P, src.P, atol=1e-5)
+    np.testing.assert_allclose(back.width, src.width, atol=1e-6)

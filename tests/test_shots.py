@@ -240,3 +240,23 @@ def test_bad_output_pattern_and_frames(tmp_path):
     assert code == 1 and "no frame pattern" in err
     code, _, err = run_cli("render", scene, "-o", tmp_path / "o.####.exr", "--frames", "3-1", "--no-progress")
     assert code == 1 and "bad frame range" in err
+
+
+def test_cache_key_follows_the_control_file(tmp_path):
+    from hairpass import controlfile
+    from hairpass.scene import load
+
+    P, tri = sphere(1)
+    controlfile.write(tmp_path / "ch.hpc", synthetic.from_mesh(P, tri, density=50.0))
+    (tmp_path / "s.toml").write_text(SCENE.format(obj="skin.obj", hair="x.hair").replace(
+        'curves = ["x.hair"]', 'control = "ch.hpc"'))
+    k = cache_mod.key(load(tmp_path / "s.toml"), 1)
+    controlfile.write(tmp_path / "ch.hpc", synthetic.from_mesh(P, tri, density=50.0, length=0.2))
+    assert cache_mod.key(load(tmp_path / "s.toml"), 1) != k
+    c = cache_mod.HairCache(tmp_path / "cache")
+    from hairpass import render
+
+    hairs, hit = c.hairs(load(tmp_path / "s.toml"), 1, render.load_hairs)
+    assert not hit and len(hairs) > 0
+    again, hit = cache_mod.HairCache(tmp_path / "cache").hairs(load(tmp_path / "s.toml"), 1, render.load_hairs)
+    assert hit and np.array_equal(again.P, hairs.P) and np.array_equal(again.rand, hairs.rand)
