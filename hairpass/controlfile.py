@@ -29,6 +29,7 @@ holding each control hair once and the triangles as indices: ``format`` (``b"hai
 from __future__ import annotations
 
 import json
+import warnings
 import zipfile
 from pathlib import Path
 
@@ -235,15 +236,43 @@ class _Reader:
         self.guard_line: list[int] = []
         self.guard_count = None
         self.stack: list[str] = []
+        self.in_point = False
+        self.pt_attrs: list[dict] = []
 
     def err(self, msg, line=None):
         return InputError(msg, self.path, self.parser.CurrentLineNumber if line is None else line)
 
-    def start(self, name, attrs):
-        parent = self.stack[-1] if self.stack else None
-        self.stack.append(name)
-        if name == "point" and parent == "triangle":
-            return self._point(attrs)
+    def handlers(self):
+        """(start, end) expat handlers; the point path is a closure over locals (it runs ~400k times for
+        100k triangles: attribute lookups on self would be a third of the read time)."""
+        points_get, pt_attrs, other, r = self.points.get, self.pt_attrs, self._other, self
+
+        def start(name, attrs):
+            cur = r.cur
+            if name == "point" and cur is not None and not r.in_point:
+                r.in_point = True
+                pid = attrs.get("id")
+                i = points_get(pid) if pid is not None else None
+                if i is None:
+                    i = r._new_point(attrs, pid)
+                elif attrs != pt_attrs[i]:  # a point written again must be the same point
+                    raise r.err(f"<point id=\"{pid}\"> differs from its first appearance at line {r.pt_line[i]}")
+                if len(cur) == 3:
+                    raise r.err(f"<triangle id=\"{r.tri_id[-1]}\"> has more than 3 <point>s")
+                cur.append(i)
+            else:
+                other(name, attrs)
+
+        def end(name):
+            if r.in_point:
+                r.in_point = False
+            else:
+                r._end(name)
+
+        return start, end
+
+    def _other(self, name, attrs):
+        parent = "point" if self.in_point else (self.stack[-1] if self.stack else None)
         if name == "triangle" and parent == "controlHairs":
             try:
                 self.tri_id.append(attrs["id"])
@@ -257,31 +286,29 @@ class _Reader:
             self.cur = []
             self.cur_line = self.parser.CurrentLineNumber
             self.tri_line.append(self.cur_line)
-            return
-        if name == "hair" and parent == "guard":
+        elif name == "hair" and parent == "guard":
             extra = set(attrs) - set(GUARD_ATTRS)
             missing = set(GUARD_ATTRS) - set(attrs)
             if extra or missing:
                 raise self.err(f"<hair> in <guard>: unknown {sorted(extra)}, missing {sorted(missing)}")
             self.guard.append(tuple(attrs[a] for a in GUARD_ATTRS))
             self.guard_line.append(self.parser.CurrentLineNumber)
-            return
-        if name == "guard" and parent == "controlHairs":
+        elif name == "guard" and parent == "controlHairs":
             if self.guard is not None:
                 raise self.err("a second <guard>: guard hairs go in one <guard> element")
             self.guard = []
             self.guard_count = attrs.get("count")
-            return
-        if name == "controlHairs" and parent is None:
+        elif name == "controlHairs" and parent is None and self.root is None:
             if attrs.get("version") != VERSION:
                 raise self.err(f"controlHairs version={attrs.get('version')!r}: this reader knows version {VERSION}")
             self.root = dict(attrs)
-            return
-        where = f"inside <{parent}>" if parent else "as the root"
-        raise self.err(f"unexpected <{name}> {where} (a control-hair file is <controlHairs> of <triangle>s of "
-                       "3 <point>s, then an optional <guard>)")
+        else:
+            where = f"inside <{parent}>" if parent else "as the root"
+            raise self.err(f"unexpected <{name}> {where} (a control-hair file is <controlHairs> of <triangle>s of "
+                           "3 <point>s, then an optional <guard>)")
+        self.stack.append(name)
 
-    def end(self, name):
+    def _end(self, name):
         self.stack.pop()
         if name == "triangle":
             if len(self.cur) != 3:
@@ -290,25 +317,20 @@ class _Reader:
             self.tri_pts += self.cur
             self.cur = None
 
-    def _point(self, attrs):
-        pid = attrs.get("id")
-        vals = tuple(attrs.get(a) for a in self.layout) if self.layout is not None else None
-        if vals is None or None in vals or len(attrs) != len(vals) + (pid is not None) + ("vertex" in attrs):
+    def _new_point(self, attrs, pid) -> int:
+        if self.layout is None or len(attrs) != len(self.layout) + (pid is not None) + ("vertex" in attrs) \
+                or any(a not in attrs for a in self.layout):
             self._layout(attrs)
-            vals = tuple(attrs.get(a) for a in self.layout)
-        k = (pid, attrs.get("vertex")) + vals if pid is None else pid
-        i = self.points.get(k)
-        line = self.parser.CurrentLineNumber
-        if i is None:
-            i = self.points[k] = len(self.pt_vals)
-            self.pt_vals.append(vals)
-            self.pt_line.append(line)
-            self.pt_vertex.append(attrs.get("vertex"))
-        elif pid is not None and (self.pt_vals[i] != vals or self.pt_vertex[i] != attrs.get("vertex")):
-            raise self.err(f"<point id=\"{pid}\"> differs from its first appearance at line {self.pt_line[i]}")
-        if len(self.cur) == 3:
-            raise self.err(f"<triangle id=\"{self.tri_id[-1]}\"> has more than 3 <point>s")
-        self.cur.append(i)
+        key = pid if pid is not None else tuple(sorted(attrs.items()))
+        i = self.points.get(key)
+        if i is not None:  # no ids: identical text is the same point
+            return i
+        i = self.points[key] = len(self.pt_vals)
+        self.pt_vals.append(tuple(attrs[a] for a in self.layout))
+        self.pt_attrs.append(attrs)
+        self.pt_line.append(self.parser.CurrentLineNumber)
+        self.pt_vertex.append(attrs.get("vertex"))
+        return i
 
     def _layout(self, attrs):
         names = [a for a in attrs if a not in ("id", "vertex")]
@@ -328,26 +350,29 @@ class _Reader:
 
 def _parse_columns(rows: list[tuple], names: list[str], widths: list[int], lines: list[int], path, what,
                    dtype=np.float32) -> list[np.ndarray]:
-    """Bulk-convert string columns; on a bad count or token, name the row's line."""
+    """Bulk-convert string columns (numpy's C text parser); on a bad count or token, name the row's line."""
     out = []
     for j, (name, k) in enumerate(zip(names, widths)):
         col = [r[j] for r in rows]
-        text = " ".join(col)
-        try:
-            a = np.array(text.split(), dtype=np.float64)
-        except ValueError:
+        counts = np.fromiter(map(len, map(str.split, col)), np.int64, len(col))
+        if k is None:  # free width (params): the first row decides
+            k = int(counts[0]) if len(col) else 1
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # numpy warns (not raises) when text stops parsing
+            try:
+                a = np.fromstring(" ".join(col), dtype=np.float64, sep=" ") if col else np.zeros(0)
+            except (ValueError, DeprecationWarning):
+                a = None
+        if a is None or a.size != counts.sum():
             for i, s in enumerate(col):
                 try:
                     [float(x) for x in s.split()]
                 except ValueError:
                     raise InputError(f"{what} {name}=\"{s}\": not a number", path, lines[i]) from None
-            raise
-        if k is None:  # free width (params): the first row decides
-            k = len(col[0].split()) if col else 1
-        if a.size != k * len(col) or any(len(s.split()) != k for s in col):
-            for i, s in enumerate(col):
-                if len(s.split()) != k:
-                    raise InputError(f"{what} {name}=\"{s}\": {len(s.split())} numbers, expected {k}", path, lines[i])
+        bad = np.flatnonzero(counts != k)
+        if len(bad):
+            i = int(bad[0])
+            raise InputError(f"{what} {name}=\"{col[i]}\": {counts[i]} numbers, expected {k}", path, lines[i])
         out.append(a.astype(dtype).reshape(len(col), k))
     return out
 
@@ -362,8 +387,7 @@ def read_xml(path) -> ControlHairs:
     class Parser(DefusedExpatParser):
         def reset(self):  # keep defusedxml's guards, put our lean handlers on the same expat parser
             super().reset()
-            self._parser.StartElementHandler = r.start
-            self._parser.EndElementHandler = r.end
+            self._parser.StartElementHandler, self._parser.EndElementHandler = r.handlers()
             r.parser = self._parser
 
     p = Parser(forbid_dtd=True, forbid_entities=True, forbid_external=True, bufsize=1 << 20)

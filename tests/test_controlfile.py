@@ -13,7 +13,7 @@ from hairpass.model import ControlHairs
 
 @pytest.fixture(scope="module")
 def ch():
-    return groom(bumpy(6), {"groom": {"bend": 0.7, "twist": 0.2}, "guard": {"density": 100.0}})
+    return groom(bumpy(6), {"groom": {"bend": 0.7, "twist": 0.2, "save_params": True}, "guard": {"density": 100.0}})
 
 
 def assert_same(a: ControlHairs, b: ControlHairs):
@@ -169,7 +169,7 @@ def test_a_shared_point_edited_in_one_place_is_refused(tmp_path):
     ('uv="', 'uv="x', "not a number"),
 ])
 def test_bad_values_are_refused_with_their_line(tmp_path, old, new, msg):
-    c = groom(grid(4), {"guard": {"density": 0.0}, "groom": {"save_params": False}})
+    c = groom(grid(4), {"guard": {"density": 0.0}, "groom": {}})
     line = _edit(tmp_path, c, old, new)
     with pytest.raises(InputError, match=msg) as e:
         controlfile.read(tmp_path / "e.xml")

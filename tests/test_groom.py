@@ -277,3 +277,14 @@ def test_cli_writes_xml_and_preview(tmp_path):
     import skimage.io
     img = skimage.io.imread(tmp_path / "p.png")
     assert img.shape[:2] == (512, 512) and img.std() > 5
+
+
+def test_saved_params_rebuild_the_cvs_through_grow():
+    """gerrycurl's parameter-space mode: root + grow(params) in the saved frame gives the control hair."""
+    ch = groom(bumpy(), {"groom": {"save_params": True, "bend": 0.9, "twist": 0.3, "orientation_random": 60.0}})
+    p = ch.params
+    local = grow(p["length"], p["bend"], p["bend_rolloff"], p["twist"], p["twist_rolloff"], p["orientation"],
+                 direction=p["direction"], bend_direction=p["bend_direction"])
+    F = p["frame"].reshape(-1, 3, 3)
+    cvs = ch.cvs[:, :1] + np.einsum("nkj,nji->nki", local, F)
+    assert np.allclose(cvs, ch.cvs, atol=1e-6)

@@ -62,7 +62,7 @@ PARAMS: dict[str, Param] = {p.name: p for p in [
     P("comb_direction", "vec3", [0.0, -1.0, 0.0], None, None, False, "comb vector, object space of the rest pose: the hair leans and bends toward its projection on the skin; [0, 0, 0] = none"),
     P("comb_map", "str", "", None, None, False, "comb map: a texture (by UV) whose RGB*2-1 is an object-space comb direction; replaces comb_direction"),
     P("comb_strength", "float", 0.3, 0, 1, True, "how far the hair leans toward the comb: growth = normalize((1-c) n + c t_comb); 1 = flat on the skin"),
-    P("save_params", "bool", True, None, None, False, "write the per-point groom parameters into the control file (gerrycurl's parameter-space mode)"),
+    P("save_params", "bool", False, None, None, False, "write the per-point groom parameters (param-* attributes: length, bend, twist, orientation, directions, frame) for gerrycurl's parameter-space mode; doubles the XML"),
     P("preview_hairs", "int", 3000, 1, None, False, "the OTL's 'visual speed': hairs drawn by --preview"),
 ]}
 
