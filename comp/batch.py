@@ -29,7 +29,7 @@ def run(graph: Graph, frames: list[int] | None = None, output=None, png=None, di
     graph.check()
     written: list[Path] = []
     frames_ = [None] if not frames else list(frames)
-    for f in tqdm(frames_, desc="comp", unit="frame", disable=not progress, leave=True):
+    for f in tqdm(frames_, desc="comp", unit="frame", disable=not progress or not frames, leave=True):
         if output is not None or png is not None:
             p = graph.evaluate(frame=f, roi=roi, proxy=proxy)
             if output is not None:

@@ -17,7 +17,7 @@ SPACES = ("ACEScg", "Rec.709", "sRGB")
 DISPLAYS = ("sRGB", "Rec.709", "ACES")
 ACES_VIEW = "ACES 2.0 - SDR 100 nits (Rec.709)"
 
-_COLOUR_NAMES = {"ACEScg": "ACEScg", "Rec.709": "ITU-R BT.709", "sRGB": "sRGB"}
+_COLOUR_NAMES = {"ACEScg": "ACEScg", "Rec.709": "ITU-R BT.709", "sRGB": "ITU-R BT.709"}  # same primaries
 _OCIO_NAMES = {"ACEScg": "ACEScg", "Rec.709": "Linear Rec.709 (sRGB)", "sRGB": "Linear Rec.709 (sRGB)"}
 _CCTF = {"sRGB": "sRGB", "Rec.709": "ITU-R BT.709"}
 

@@ -57,9 +57,17 @@ class Relight(Node):
     )
 
     def eye(self, meta) -> np.ndarray:
-        for k in ("camera_position", "hp_eye", "eye"):
-            if k in meta:
-                return np.asarray(meta[k], np.float32).reshape(3)
+        """The camera position: from the file's ``worldToCamera`` or ``camera_position``, else `eye`.
+
+        The eye is where M⁻¹ takes the camera's origin; the matrix may come back in either the row-vector
+        (Imath, translation in the last row) or the column-vector layout, told apart by that last row.
+        """
+        if "worldToCamera" in meta:
+            m = np.linalg.inv(np.asarray(meta["worldToCamera"], np.float64).reshape(4, 4))
+            column = np.allclose(m[3], (0, 0, 0, 1))
+            return (m[:3, 3] if column else m[3, :3]).astype(np.float32)
+        if "camera_position" in meta:
+            return np.asarray(meta["camera_position"], np.float32).reshape(3)
         return np.asarray(self["eye"], np.float32)
 
     def compute(self, req, inputs):

@@ -1,0 +1,73 @@
+"""``hairpass comp``: the preset and graph files over frame ranges, progress, EXRs exrheader reads."""
+
+import json
+import subprocess
+
+import numpy as np
+
+from comp.synthetic import expected, passes
+from conftest import run_cli
+from hairpass import exr
+
+LIGHTS = ("key", "fill")
+
+
+def _frames(tmp_path, frames=(1, 2, 3)):
+    out = {}
+    for f in frames:
+        out[f] = passes(12, 16, LIGHTS, seed=f)
+        exr.write(tmp_path / f"out.{f:04d}.exr", out[f])
+    return out
+
+
+def test_preset_over_a_frame_range(tmp_path):
+    L = _frames(tmp_path)
+    code, out, err = run_cli("comp", "--preset", "shake", "-i", tmp_path / "out.####.exr",
+                             "-o", tmp_path / "comp.####.exr", "--frames", "1-3", "--save-graph",
+                             tmp_path / "graph.json", "--png", tmp_path / "comp.####.png")
+    assert code == 0, err
+    assert "3/3" in err and "frame" in err  # tqdm's progress on stderr
+    for f in (1, 2, 3):
+        got = exr.read(tmp_path / f"comp.{f:04d}.exr").layers[""]
+        np.testing.assert_allclose(got, expected(L[f], LIGHTS), atol=1e-6)
+        hdr = subprocess.run(["exrheader", str(tmp_path / f"comp.{f:04d}.exr")], capture_output=True, text=True)
+        assert hdr.returncode == 0 and "R, 32-bit floating-point" in hdr.stdout
+        assert (tmp_path / f"comp.{f:04d}.png").stat().st_size > 0
+    # the saved graph runs the same
+    code, _, err = run_cli("comp", tmp_path / "graph.json", "-o", tmp_path / "again.####.exr", "--frames", "2",
+                           "--no-progress")
+    assert code == 0, err
+    np.testing.assert_array_equal(exr.read(tmp_path / "again.0002.exr").layers[""],
+                                  exr.read(tmp_path / "comp.0002.exr").layers[""])
+    assert json.loads((tmp_path / "graph.json").read_text())["output"] == "over"
+
+
+def test_set_changes_a_parameter(tmp_path):
+    L = _frames(tmp_path, (1,))[1]
+    code, _, err = run_cli("comp", "--preset", "shake", "-i", tmp_path / "out.0001.exr", "-o", tmp_path / "c.exr",
+                           "--set", "bright_key.value=1", "--set", "bright_fill.value=1", "--no-progress")
+    assert code == 0, err
+    A = L[""][..., 3:]
+    un = {k: np.divide(L[k], A, out=np.zeros_like(L[k]), where=A > 0) for k in L if k}
+    hair = sum(un[f"diffuse_{l}"] * un["colour"] + un[f"specular_{l}"] for l in LIGHTS) * A
+    skin = sum(L[f"skin_{l}"] * (1 - L[f"skin_shadow_{l}"]) for l in LIGHTS)
+    np.testing.assert_allclose(exr.read(tmp_path / "c.exr").layers[""][..., :3], hair + skin * (1 - A), atol=1e-5)
+
+
+def test_errors_are_one_line(tmp_path):
+    _frames(tmp_path, (1,))
+    cases = [
+        (("comp", "-o", tmp_path / "x.exr"), "give a graph file or --preset"),
+        (("comp", "--preset", "shake", "-o", tmp_path / "x.exr"), "needs the passes"),
+        (("comp", "--preset", "shake", "-i", tmp_path / "out.####.exr", "-o", tmp_path / "x.exr"),
+         "frame pattern but no frame"),
+        (("comp", "--preset", "shake", "-i", tmp_path / "out.0001.exr", "-o", tmp_path / "x.exr", "--set", "nope"),
+         "NODE.PARAM=VALUE"),
+        (("comp", "--preset", "shake", "-i", tmp_path / "out.0001.exr", "-o", tmp_path / "x.exr",
+          "--set", "bright_key.value=-2"), "node 'bright_key' (Brightness): parameter 'value'"),
+        (("comp", tmp_path / "missing.json", "-o", tmp_path / "x.exr"), "no such graph file"),
+    ]
+    for argv, msg in cases:
+        code, _, err = run_cli(*argv)
+        assert code != 0 and msg in err and err.count("\n") == 1, (argv, err)
+    assert not (tmp_path / "x.exr").exists()

@@ -1,0 +1,97 @@
+"""The Shake preset (thesis §6.5): with default values it reproduces the renderer's beauty."""
+
+import numpy as np
+import pytest
+
+from comp import presets
+from comp.synthetic import expected, passes
+from hairpass import exr
+
+LIGHTS = ("key", "fill")
+
+
+@pytest.mark.parametrize("skin", ["lights", "mean", "none"])
+def test_exact_for_one_fragment_per_pixel(tmp_path, skin):
+    L = passes(24, 32, LIGHTS, fragments=1, seed=3)
+    if skin != "lights":
+        for l in LIGHTS:
+            L.pop(f"skin_{l}")
+    if skin == "none":
+        for k in ["skin"] + [f"skin_shadow_{l}" for l in LIGHTS]:
+            L.pop(k)
+    exr.write(tmp_path / "p.0001.exr", L)
+    g = presets.shake(tmp_path / "p.####.exr")
+    out = g.evaluate(frame=1).rgba
+    if skin == "none":
+        assert g.output == "hair"
+        np.testing.assert_allclose(out, L[""], atol=1e-6)
+    else:
+        np.testing.assert_allclose(out, expected(L, LIGHTS, skin), atol=1e-6)
+        np.testing.assert_allclose(g.evaluate("hair", frame=1).rgba, L[""], atol=1e-6)
+
+
+def test_lights_come_from_the_layer_names(tmp_path):
+    exr.write(tmp_path / "p.0004.exr", passes(4, 4, ("rim", "key", "bounce")))
+    assert presets.discover(tmp_path / "p.0004.exr") == (["bounce", "key", "rim"], "lights")
+    g = presets.shake(str(tmp_path / "p.####.exr"))
+    assert {"bright_bounce", "bright_key", "bright_rim"} <= set(g.nodes)
+    with pytest.raises(Exception, match="no file matches"):
+        presets.shake(str(tmp_path / "q.####.exr"))
+
+
+def test_brightness_of_a_shadow_changes_only_that_light(tmp_path):
+    L = passes(16, 16, LIGHTS, fragments=1, seed=4)
+    exr.write(tmp_path / "p.exr", L)
+    g = presets.shake(tmp_path / "p.exr")
+    g["bright_key"].set(value=1.0)  # the key light's shadow switched off
+    out = g.evaluate("hair").rgba
+    A = L[""][..., 3:]
+    un = {k: np.divide(L[k], A, out=np.zeros_like(L[k]), where=A > 0) for k in L if k}
+    key = un["diffuse_key"] * un["colour"] + un["specular_key"]
+    fill = (un["diffuse_fill"] * un["colour"] + un["specular_fill"]) * (1 - un["shadow_fill"])
+    np.testing.assert_allclose(out[..., :3], (key + fill) * A, atol=1e-5)
+
+
+# Measured on the scene below (64×48, two lights, ~1300 hairs on a sphere, llvmpipe): where several
+# fragments blend in a pixel the comp only has their weighted means, so (Σw d)(Σw c)(1 − Σw(1−V))/A²
+# differs from Σ w d c V. Measured: max |Δ| 0.067 of a beauty peaking at 1.2, mean 1.4e-3 (with
+# deep shadows); exact (< 1e-6) for one fragment per pixel (the synthetic tests above).
+TOL_MAX, TOL_MEAN = 0.1, 3e-3
+
+
+def _render(gl, tmp_path):
+    from hairpass import obj, scene as sc
+    from hairpass.interpolate import interpolate, synthetic
+    from hairpass.model import Mesh
+    from hairpass.render import render_frame
+
+    P, tri = synthetic.icosphere(2, 0.6)
+    P = P.astype(np.float32)
+    skin = Mesh(P=P, N=obj.vertex_normals(P, tri), triangles=tri, uv=np.zeros((len(tri), 3, 2), np.float32)).validate()
+    hairs = interpolate(synthetic.from_mesh(P, tri, density=300.0, length=0.25, bend=0.3, root_width=0.01,
+                                            tip_width=0.004))
+    s = sc.from_dict({"camera": {"position": [0.0, 0.2, 3.2], "look_at": [0, 0, 0], "fov": 35.0,
+                                 "resolution": [64, 48]},
+                      "light": [{"name": "key", "direction": [-0.4, -1.0, -0.3]},
+                                {"name": "rim", "direction": [0.6, -0.2, 0.8], "intensity": 0.7}],
+                      "skin": {"obj": "x.obj"}, "hair": {"curves": ["x.hair"]}})
+    img = render_frame(s, None, gl, hairs=hairs, skin=skin)
+    exr.write(tmp_path / "r.exr", img.layers, img.meta)
+    return img.layers
+
+
+def test_matches_the_renderers_beauty_on_a_rendered_frame(gl, tmp_path):
+    L = _render(gl, tmp_path)
+    g = presets.shake(tmp_path / "r.exr")
+    assert [n for n in g.nodes if n.startswith("bright_")] == ["bright_key", "bright_rim"]
+    ok = np.isfinite(L[""]).all(-1)  # (a pixel the renderer got wrong is its bug, not the comp's)
+    assert ok.mean() > 0.99
+    hair = g.evaluate("hair").rgba
+    np.seterr(invalid="ignore")  # the renderer's non-finite pixels, if any, are left out below
+    d = np.abs(hair - L[""])[ok]
+    assert d.max() < TOL_MAX and d.mean() < TOL_MEAN, (d.max(), d.mean())
+    out = g.evaluate().rgba
+    e = expected(L, ("key", "rim"))
+    d = np.abs(out - e)[ok]
+    assert d.max() < TOL_MAX and d.mean() < TOL_MEAN
+    assert (out[..., 3][ok] >= L[""][..., 3][ok] - 1e-6).all()  # the skin fills in under the hair
