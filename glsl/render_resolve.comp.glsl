@@ -56,7 +56,8 @@ void main() {
     float trans = 1.0;
     bool have_depth = false;
 
-    uvec3 keys[HP_BATCH];
+    // keys as three parallel arrays (distance bits, hair, node + 1)
+    uint kd[HP_BATCH], kh[HP_BATCH], kn[HP_BATCH];
     uvec3 last = uvec3(0u);
     bool first = true;
     while (head != 0u && trans > 0.0) {
@@ -65,27 +66,29 @@ void main() {
         for (uint n = head; n != 0u;) {
             uvec4 node = hp_nodes[n - 1u];
             uvec3 k = uvec3(node.x, node.y, n);
-            if (first || hp_key_less(last, k)) {
-                int j;
-                if (count < HP_BATCH) {
-                    j = count++;
-                } else if (hp_key_less(k, keys[HP_BATCH - 1])) {
-                    j = HP_BATCH - 1;
-                } else {
-                    j = -1;
-                }
-                if (j >= 0) {
-                    while (j > 0 && hp_key_less(k, keys[j - 1])) {
-                        keys[j] = keys[j - 1];
-                        --j;
-                    }
-                    keys[j] = k;
-                }
-            }
             n = node.w;
+            if (!first && !hp_key_less(last, k)) continue;
+            int j;
+            if (count < HP_BATCH) {
+                j = count;
+                count += 1;
+            } else if (hp_key_less(k, uvec3(kd[HP_BATCH - 1], kh[HP_BATCH - 1], kn[HP_BATCH - 1]))) {
+                j = HP_BATCH - 1;
+            } else {
+                continue;
+            }
+            while (j > 0 && hp_key_less(k, uvec3(kd[j - 1], kh[j - 1], kn[j - 1]))) {
+                kd[j] = kd[j - 1];
+                kh[j] = kh[j - 1];
+                kn[j] = kn[j - 1];
+                j -= 1;
+            }
+            kd[j] = k.x;
+            kh[j] = k.y;
+            kn[j] = k.z;
         }
         for (int i = 0; i < count && trans > 0.0; ++i) {
-            uvec4 node = hp_nodes[keys[i].z - 1u];
+            uvec4 node = hp_nodes[kn[i] - 1u];
             vec2 va = unpackUnorm2x16(node.z);
             float w = va.y * trans;
             trans *= 1.0 - va.y;
@@ -118,7 +121,7 @@ void main() {
             }
         }
         if (count < HP_BATCH) break;
-        last = keys[HP_BATCH - 1];
+        last = uvec3(kd[HP_BATCH - 1], kh[HP_BATCH - 1], kn[HP_BATCH - 1]);
         first = false;
     }
 

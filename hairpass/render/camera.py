@@ -59,5 +59,5 @@ def metadata(camera) -> dict:
     row-vector convention (p' = p M), i.e. the transposes of the column-vector matrices
     :meth:`~hairpass.scene.Camera.view` and ``projection() @ view()``; NDC is OpenGL's [-1, 1]^3."""
     v = camera.view()
-    return {"worldToCamera": v.T.astype(np.float32),
-            "worldToNDC": (camera.projection() @ v).T.astype(np.float32)}
+    return {"worldToCamera": np.ascontiguousarray(v.T, np.float32),
+            "worldToNDC": np.ascontiguousarray((camera.projection() @ v).T, np.float32)}

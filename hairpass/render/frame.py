@@ -12,7 +12,7 @@ from .. import __version__, exr, gl
 from ..errors import RenderError
 from . import camera as camera_mod
 from . import oit, passes, ribbons, skin as skin_mod, sources
-from .gpu import set_shading, set_uniform
+from .gpu import default_framebuffer, set_shading, set_uniform
 from .settings import RenderSettings
 
 log = logging.getLogger("hairpass.render")
@@ -49,12 +49,14 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
     with gl.context(ctx) as ctx:
         objects = []
         try:
+            default_framebuffer(ctx)
             depth = ctx.depth_texture((W, H))
             objects.append(depth)
             maps = ShadingMaps.from_scene(ctx, scene, shading)
             objects.append(maps)
             shadows = shadow.build(ctx, scene, hairs, skin, frame)
             objects.append(shadows)
+            default_framebuffer(ctx)   # the shadow stage may leave a released framebuffer bound
             skin_layers = skin_mod.render_skin(ctx, scene, skin, view, depth, shading, maps, shadows,
                                                HAIR_UNIT + 1)
             if scene.skin is not None and not skin_layers:
@@ -66,7 +68,7 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
 
             n_ch = passes.channels(len(scene.lights))
             block = oit.max_block(ctx)
-            capacity = max(1, min(settings.pool_mb << 20, block) // oit.NODE_BYTES)
+            capacity = max(1, min(int(settings.pool_mb * (1 << 20)), block) // oit.NODE_BYTES)
             max_pixels = max(1, block // (4 * n_ch))
             tiles = oit.plan_tiles(W, H, max_pixels, settings.tile)
             max_tile = max(t[2] * t[3] for t in tiles)
@@ -99,6 +101,7 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
             t_hair = time.perf_counter()
             renderer = gl.renderer(ctx)
         finally:
+            default_framebuffer(ctx)
             for o in reversed(objects):
                 o.release()
     layers = passes.split_layers(scene, hair_out, skin_layers, extra)

@@ -24,3 +24,16 @@ def set_shading(prog, scene, shading, maps, first_unit: int) -> int:
     from ..shading import set_uniforms
 
     return set_uniforms(prog, shading, scene.lights, scene.camera, maps, skin=scene.skin, first_unit=first_unit)
+
+
+_PARKING: dict[int, tuple] = {}
+
+
+def default_framebuffer(ctx):
+    """Bind a 1 x 1 framebuffer kept for the context, before releasing ours: moderngl rebinds the
+    current framebuffer after creating one, and a released one there is GL_INVALID_OPERATION (and a
+    surfaceless EGL context has no usable framebuffer 0 to go back to)."""
+    hit = _PARKING.get(id(ctx))
+    if hit is None or hit[0] is not ctx:
+        hit = _PARKING[id(ctx)] = (ctx, ctx.framebuffer(color_attachments=[ctx.renderbuffer((1, 1))]))
+    hit[1].use()

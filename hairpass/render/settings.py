@@ -5,7 +5,7 @@
 | ``min_width`` | float | 1.0 | thinnest ribbon drawn, pixels; thinner hair is drawn this wide with its opacity lowered by the same factor (coverage kept) |
 | ``segment_px`` | float | 6.0 | target projected length of one tessellated segment, pixels |
 | ``max_segments`` | int | 16 | most segments per hair (1..32) |
-| ``pool_mb`` | int | 128 | fragment pool per tile, MiB (16 bytes a fragment); capped by the driver's largest storage buffer. A tile that overflows it is split and rendered again |
+| ``pool_mb`` | float | 128 | fragment pool per tile, MiB (16 bytes a fragment); capped by the driver's largest storage buffer. A tile that overflows it is split and rendered again |
 | ``tile`` | int | 0 | largest tile side, pixels (0: as large as the pool and output buffers allow) |
 | ``chunk`` | int | 262144 | hairs uploaded and drawn per chunk |
 | ``batch`` | int | 16 | fragments one resolve pass sorts per pixel; deeper lists take more passes (never dropped) |
@@ -26,7 +26,7 @@ SCHEMA: dict[str, tuple] = {
     "min_width": ("float", 1.0, "thinnest ribbon drawn, pixels (opacity lowered by the same factor)"),
     "segment_px": ("float", 6.0, "target projected length of one tessellated segment, pixels"),
     "max_segments": ("int", 16, "most segments per hair, 1..32"),
-    "pool_mb": ("int", 128, "fragment pool per tile, MiB; an overflowing tile is split and redone"),
+    "pool_mb": ("float", 128.0, "fragment pool per tile, MiB; an overflowing tile is split and redone"),
     "tile": ("int", 0, "largest tile side in pixels (0: as large as memory allows)"),
     "chunk": ("int", 262144, "hairs uploaded and drawn per chunk"),
     "batch": ("int", 16, "fragments sorted per resolve pass per pixel (deeper lists: more passes)"),
@@ -41,7 +41,7 @@ class RenderSettings:
     min_width: float = 1.0
     segment_px: float = 6.0
     max_segments: int = 16
-    pool_mb: int = 128
+    pool_mb: float = 128.0
     tile: int = 0
     chunk: int = 262144
     batch: int = 16
@@ -67,7 +67,7 @@ class RenderSettings:
         need(t["min_width"] > 0, "min_width", "must be > 0 pixels (1.0 is usual)")
         need(t["segment_px"] > 0, "segment_px", "must be > 0 pixels")
         need(1 <= t["max_segments"] <= 32, "max_segments", "must be between 1 and 32")
-        need(t["pool_mb"] >= 1, "pool_mb", "must be at least 1 MiB")
+        need(t["pool_mb"] * (1 << 20) >= 16, "pool_mb", "must hold at least one 16-byte fragment")
         need(t["tile"] >= 0, "tile", "must be >= 0 (0: automatic)")
         need(t["chunk"] >= 1, "chunk", "must be >= 1")
         need(1 <= t["batch"] <= 64, "batch", "must be between 1 and 64")

@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import glsl
 from ..model import Mesh
-from .gpu import set_shading, set_uniform
+from .gpu import default_framebuffer, set_shading, set_uniform
 
 GROUP = 7   # lights per pass: attachment 0 is `skin`, 1..7 one light each (8 colour attachments)
 
@@ -26,6 +26,7 @@ def render_skin(ctx, scene, mesh: Mesh | None, view, depth, shading, maps, shado
     if mesh is None or len(mesh.triangles) == 0:
         fbo = ctx.framebuffer(depth_attachment=depth)
         fbo.clear(depth=1.0)
+        default_framebuffer(ctx)
         fbo.release()
         return {}
     lights = scene.lights
@@ -58,6 +59,7 @@ def render_skin(ctx, scene, mesh: Mesh | None, view, depth, shading, maps, shado
                 out[f"skin_{light.name}"] = a[..., :3].copy()
                 out[f"skin_shadow_{light.name}"] = a[..., 3:4].copy()
     finally:
+        default_framebuffer(ctx)
         for obj in (fbo, vao, vbo, prog, *targets):
             obj.release()
     return out

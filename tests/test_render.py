@@ -1,0 +1,246 @@
+"""The pass renderer on the real EGL context (llvmpipe here): coverage, stability, order independence,
+holdout, pass recombination, tiling, output. Small images, few hairs."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from hairpass import exr
+from hairpass import scene as scene_mod
+from hairpass.errors import InputError
+from hairpass.model import Hairs, Mesh
+from hairpass.render import RenderSettings, load_hairs, render_frame, write_frame
+from hairpass.render.camera import make_view
+
+FLAT_SHADING = {"noise_low_weight": 0.0, "noise_high_weight": 0.0, "random_colour": 0.0}
+
+
+def make_scene(res=(128, 96), lights=1, skin=None, shadow="none", **sections):
+    raw = {"camera": {"position": [0.0, 0.0, 4.0], "look_at": [0.0, 0.0, 0.0], "fov": 30.0,
+                      "resolution": list(res)},
+           "light": [{"name": f"l{i}", "direction": [-0.3 + 0.6 * i, -0.5, -1.0], "intensity": 1.0 + i,
+                       "shadow": shadow}
+                     for i in range(lights)]}
+    raw.update(sections)
+    sc = scene_mod.from_dict(raw)
+    if skin is not None:
+        sc = replace(sc, skin={"obj": "in-memory", "rest": "in-memory", "colour": [0.5, 0.4, 0.3], "texture": None})
+    return sc
+
+
+def straight(a, b, n=1):
+    """(n, 4, 3) straight Bezier hairs from a to b (control points at thirds)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return np.array([[a + (b - a) * k / 3 for k in range(4)]] * n, np.float32)
+
+
+def projected_area(scene, P, w0, w1, steps=20001):
+    """∫ width_px(t) |ds/dt| dt along the projected curve, by numpy."""
+    v = make_view(scene.camera)
+    t = np.linspace(0, 1, steps)[:, None]
+    p = np.asarray(P, float)
+    B = (1 - t) ** 3 * p[0] + 3 * (1 - t) ** 2 * t * p[1] + 3 * (1 - t) * t ** 2 * p[2] + t ** 3 * p[3]
+    c = np.c_[B, np.ones(len(B))] @ v.view_proj.T
+    s = c[:, :2] / c[:, 3:] * 0.5 * np.array(v.resolution)
+    seg = np.linalg.norm(np.diff(s, axis=0), axis=1)
+    w = (w0 + (w1 - w0) * t[:, 0]) * v.focal_px / c[:, 3]
+    return float(np.sum(seg * (w[1:] + w[:-1]) / 2))
+
+
+def alpha(img):
+    return img.layers[""][..., 3]
+
+
+@pytest.mark.parametrize("angle,width", [(0.0, 0.03), (27.0, 0.03), (45.0, 0.01), (71.0, 0.004)])
+def test_sum_alpha_is_projected_area(gl, angle, width):
+    # 0.004 world units is 0.18 px here: drawn 1 px wide, opacity lowered by the same factor
+    sc = make_scene()
+    d = np.array([np.cos(np.radians(angle)), np.sin(np.radians(angle)), 0.0])
+    P = straight(-0.6 * d + [0.03, 0.01, 0], 0.6 * d + [0.03, 0.01, 0])
+    img = render_frame(sc, ctx=gl, hairs=Hairs.from_arrays(P, width=[width, width]))
+    want = projected_area(sc, P[0], width, width)
+    assert alpha(img).sum() == pytest.approx(want, rel=0.02)
+    assert alpha(img).max() <= 1.0
+
+
+def test_sum_alpha_of_a_curved_tapered_hair(gl):
+    sc = make_scene()
+    P = np.array([[[-0.5, -0.2, 0.1], [-0.2, 0.1, 0.0], [0.2, 0.0, -0.1], [0.5, 0.3, 0.0]]], np.float32)
+    img = render_frame(sc, ctx=gl, hairs=Hairs.from_arrays(P, width=[0.03, 0.005]))
+    assert alpha(img).sum() == pytest.approx(projected_area(sc, P[0], 0.03, 0.005), rel=0.02)
+
+
+def test_hair_moving_a_tenth_of_a_pixel_keeps_its_coverage(gl):
+    sc = make_scene()
+    px = 1.0 / make_view(sc.camera).focal_px * 4.0        # one pixel at the hair's distance, world units
+    base = straight([-0.5, -0.1, 0.0], [0.45, 0.12, 0.0])
+    sums = []
+    for f in range(12):
+        P = base + np.array([0.1 * px * f, 0.1 * px * f * 0.7, 0.0], np.float32)
+        img = render_frame(sc, ctx=gl, hairs=Hairs.from_arrays(P, width=[0.3 * px, 0.2 * px]))
+        sums.append(alpha(img).sum())
+    sums = np.array(sums)
+    assert np.all(np.abs(np.diff(sums)) / sums[:-1] < 0.02), sums
+    assert np.ptp(sums) / sums.mean() < 0.02
+
+
+def random_hairs(n, seed=3, opacity=0.6):
+    rng = np.random.default_rng(seed)
+    root = rng.uniform([-0.8, -0.6, -0.3], [0.8, 0.6, 0.3], (n, 3))
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    bend = rng.normal(scale=0.05, size=(n, 3))
+    P = np.stack([root, root + d * 0.1, root + d * 0.2 + bend, root + d * 0.3 + bend], axis=1)
+    colour = rng.uniform(0.1, 0.9, (n, 2, 3))
+    return Hairs.from_arrays(P, width=rng.uniform(0.004, 0.02, (n, 2)), colour=colour,
+                             opacity=[opacity, opacity * 0.5], rand=rng.uniform(0, 1, n))
+
+
+def test_shuffled_hair_order_changes_no_pixel(gl):
+    sc = make_scene(lights=2)
+    hairs = random_hairs(400)
+    a = render_frame(sc, ctx=gl, hairs=hairs)
+    perm = np.random.default_rng(7).permutation(len(hairs))
+    b = render_frame(sc, ctx=gl, hairs=hairs.take(perm))
+    assert alpha(a).max() > 0.5           # the hairs overlap: the order matters
+    for name in a.layers:
+        diff = np.abs(a.layers[name] - b.layers[name]).max()
+        assert diff <= 1e-4, f"layer {name!r}: {diff}"
+    c = render_frame(sc, ctx=gl, hairs=hairs)
+    for name in a.layers:                 # same inputs, same pixels
+        assert np.array_equal(a.layers[name], c.layers[name]), name
+
+
+def test_tiles_split_on_overflow_and_deep_lists_give_the_same_pixels(gl):
+    sc = make_scene(lights=1)
+    hairs = random_hairs(300, seed=5)
+    st_full, st_small = {}, {}
+    full = render_frame(sc, ctx=gl, hairs=hairs, stats=st_full)
+    # a pool of 2048 fragments cannot hold the frame's ~13,000: tiles are split and redone; and a
+    # resolve that sorts 2 fragments a pass walks deep lists in many passes
+    small = render_frame(sc, ctx=gl, hairs=hairs, stats=st_small,
+                         settings=replace(RenderSettings(), pool_mb=2048 * 16 / 2 ** 20, batch=2))
+    assert st_full["tiles_redone"] == 0 and st_small["tiles_redone"] > 0
+    assert st_full["fragments"] > st_small["capacity"]
+    assert st_small["fragments"] == st_full["fragments"]   # every fragment resolved, none dropped
+    for name in full.layers:
+        assert np.abs(full.layers[name] - small.layers[name]).max() <= 1e-5, name
+
+
+def plane(z, x0=-1.5, x1=0.0, y0=-1.5, y1=1.5) -> Mesh:
+    P = np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]], np.float32)
+    N = np.tile(np.array([[0, 0, 1]], np.float32), (4, 1))
+    tri = np.array([[0, 1, 2], [0, 2, 3]], np.int32)
+    uv = np.zeros((2, 3, 2), np.float32)
+    return Mesh(P, N, tri, uv).validate()
+
+
+def test_skin_holds_hair_out(gl):
+    sc = make_scene(skin=True)
+    W, H = sc.camera.resolution
+    # the skin covers the left half of the picture at z = 0; one hair behind it, one in front,
+    # one lying on it (its roots must not be hidden: the depth bias)
+    behind = straight([-0.6, 0.3, -0.2], [0.6, 0.3, -0.2])
+    front = straight([-0.6, -0.3, 0.2], [0.6, -0.3, 0.2])
+    on = straight([-0.6, 0.0, 0.0], [-0.2, 0.0, 0.0])
+    hairs = Hairs.from_arrays(np.concatenate([behind, front, on]), width=[0.02, 0.02])
+    img = render_frame(sc, ctx=gl, hairs=hairs, skin=plane(0.0))
+    A, skin = alpha(img), img.layers["skin"]
+    covered = skin[..., 3] > 0.5
+    assert covered[:, : W // 2 - 2].all() and not covered[:, W // 2 + 2:].any()
+    v = make_view(sc.camera)
+
+    def rows(y, z):   # the picture rows round world height y at depth z (row 0 is the top)
+        c = v.view_proj @ [0.0, y, z, 1.0]
+        r = int(round((1 - (c[1] / c[3] * 0.5 + 0.5)) * H))
+        return slice(r - 3, r + 4)
+
+    rows_behind = rows(0.3, -0.2)
+    assert A[rows_behind][covered[rows_behind]].max() == 0.0
+    assert A[rows_behind][~covered[rows_behind]].sum() > 5.0
+    rows_front = rows(-0.3, 0.2)
+    on_skin = A[rows_front][:, : W // 2 - 2].sum()
+    off_skin = A[rows_front][:, W // 2 + 2:].sum()
+    assert on_skin == pytest.approx(off_skin * (W // 2 - 2) / (W - W // 2 - 2), rel=0.1)
+    lying = A[rows(0.0, 0.0)].sum()
+    assert lying == pytest.approx(projected_area(sc, on[0], 0.02, 0.02), rel=0.05)
+    # the skin pass: lit by both nothing but its lights, one layer per light, and no hair shadow (stub)
+    assert np.allclose(skin[..., :3], img.layers["skin_l0"], atol=1e-6)
+    assert np.all(img.layers["skin_shadow_l0"] == 0.0)
+
+
+def test_passes_recombine_to_the_beauty(gl):
+    sc = make_scene(lights=2, shading=FLAT_SHADING)
+    hairs = random_hairs(200, seed=11)
+    hairs = replace(hairs, colour=np.tile(np.array([[[0.6, 0.4, 0.2]]], np.float32), (len(hairs), 2, 1)))
+    img = render_frame(sc, ctx=gl, hairs=hairs)
+    L = img.layers
+    A = L[""][..., 3:4]
+    some = A[..., 0] > 1e-3
+    colour = np.where(A > 0, L["colour"] / np.maximum(A, 1e-12), 0)      # unpremultiplied (constant here)
+    assert np.allclose(colour[some], [0.6, 0.4, 0.2], atol=1e-4)
+    rebuilt = sum((L[f"diffuse_{n}"] * colour + L[f"specular_{n}"]) for n in ("l0", "l1"))
+    assert np.abs(rebuilt - L[""][..., :3]).max() < 1e-4
+    assert L["specular_l0"].max() > 0.0 and L["diffuse_l1"].max() > 0.0
+    # every pass is premultiplied by the same weights: the v pass over A lies in [0, 1]
+    v = L["v"][..., 0][some] / A[..., 0][some]
+    assert v.min() >= -1e-6 and v.max() <= 1 + 1e-6
+
+
+def test_tangent_and_v_layers_of_a_straight_hair(gl):
+    sc = make_scene()
+    P = straight([-0.5, 0.02, 0.0], [0.5, 0.02, 0.0])
+    img = render_frame(sc, ctx=gl, hairs=Hairs.from_arrays(P, width=[0.05, 0.05]))
+    A = alpha(img)
+    m = A > 0.2
+    T = img.layers["tangent"][m] / A[m][:, None]
+    assert np.allclose(T, [1.0, 0.0, 0.0], atol=1e-4)
+    v = img.layers["v"][..., 0] / np.maximum(A, 1e-12)
+    cols = np.nonzero(m.any(0))[0]
+    mean_v = [v[:, c][m[:, c]].mean() for c in cols]
+    assert np.all(np.diff(mean_v) > 0) and mean_v[0] < 0.05 and mean_v[-1] > 0.95
+    depth = img.layers["depth"][..., 0]
+    assert np.all(depth[~(A > 0)] == 0.0)
+    P = img.layers["position"][m] / A[m][:, None]       # the camera distance of the hair's points
+    assert depth[m] == pytest.approx(np.linalg.norm(P - sc.camera.position, axis=1), abs=2e-3)
+
+
+def test_write_frame_is_lossless_with_metadata(gl, tmp_path):
+    sc = make_scene(lights=1, skin=True)
+    hairs = random_hairs(50)
+    path = tmp_path / "out.0003.exr"
+    img = write_frame(sc, 3, path, ctx=gl, hairs=hairs, skin=plane(-0.5))
+    back = exr.read(path)
+    assert set(back.layers) == set(img.layers)
+    assert {"", "colour", "depth", "diffuse_l0", "specular_l0", "shadow_l0", "skin", "skin_l0",
+            "skin_shadow_l0", "tangent", "position", "normal", "v"} <= set(back.layers)
+    for name, a in img.layers.items():
+        assert np.array_equal(back.layers[name], a), name
+    m = back.meta
+    assert np.allclose(np.asarray(m["worldToCamera"]), sc.camera.view().T, atol=1e-6)
+    assert np.allclose(np.asarray(m["worldToNDC"]), (sc.camera.projection() @ sc.camera.view()).T, atol=1e-5)
+    assert m["glRenderer"] == gl.info["GL_RENDERER"] and m["sceneHash"] == sc.digest()
+    assert m["hairpassVersion"]
+    assert not [p for p in tmp_path.iterdir() if p.name != "out.0003.exr"]   # no temporary left
+
+
+def test_render_settings_are_checked():
+    with pytest.raises(InputError, match=r"\[render\] min_width"):
+        make_scene(render={"min_width": 0.0})
+    with pytest.raises(InputError, match="unknown key 'samples'"):
+        make_scene(render={"samples": 4})
+    assert RenderSettings.from_scene(make_scene(render={"batch": 8})).batch == 8
+
+
+def test_hair_opacity_multiplies(tmp_path):
+    from hairpass import hairfile
+
+    hairs = random_hairs(5)
+    path = tmp_path / "h.hair"
+    hairfile.write(path, hairs)
+    sc = make_scene(hair={"curves": [str(path)], "opacity": [0.5, 0.25]})
+    got = load_hairs(sc)
+    ref = hairfile.read(path)
+    assert len(got) == len(ref) > 0
+    assert np.allclose(got.opacity, ref.opacity * [0.5, 0.25])
