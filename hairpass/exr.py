@@ -78,7 +78,7 @@ def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compres
 
 def _meta_value(v):
     if isinstance(v, np.ndarray):
-        v = v.astype(np.float32)
+        v = np.ascontiguousarray(v, dtype=np.float32)  # the bindings ignore strides (a transposed view)
         if v.shape == (4, 4):
             return v
         return v.tolist() if v.ndim else float(v)
