@@ -288,3 +288,11 @@ def test_saved_params_rebuild_the_cvs_through_grow():
     F = p["frame"].reshape(-1, 3, 3)
     cvs = ch.cvs[:, :1] + np.einsum("nkj,nji->nki", local, F)
     assert np.allclose(cvs, ch.cvs, atol=1e-6)
+
+
+def test_docs_tables_match_the_parameter_table():
+    from pathlib import Path
+
+    from hairpass.groom.params import GUARD_PARAMS, PARAMS, table_markdown
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "groom.md").read_text()
+    assert table_markdown(PARAMS) in doc and table_markdown(GUARD_PARAMS) in doc
