@@ -18,6 +18,7 @@ display transform at exposure 0.
 | ``--compare`` | none | a second folder of EXRs: the B side of the wipe (frames matched by number) |
 | ``--max-width`` | 640 | pictures wider than this are reduced (area-averaged, in linear light) |
 | ``--fps`` | 24 | flipbook speed |
+| ``--passes`` | all | the passes to show, by the names the page uses (``beauty,alpha,diffuse_key``) |
 """
 
 from __future__ import annotations
@@ -158,7 +159,8 @@ class Shot:
     pixels: list[list[np.ndarray]]
 
 
-def load_shot(folder, max_width: int = 640) -> Shot:
+def load_shot(folder, max_width: int = 640, passes: list[str] | None = None) -> Shot:
+    """The EXRs of ``folder`` as pictures; ``passes`` keeps only those views (by name, in that order)."""
     from . import exr
 
     files = frame_files(folder)
@@ -168,6 +170,12 @@ def load_shot(folder, max_width: int = 640) -> Shot:
         for v in views_of(im.layers):
             if all(v.name != n.name for n in names):
                 names.append(v)
+    if passes:
+        unknown = [p for p in passes if all(v.name != p for v in names)]
+        if unknown:
+            raise InputError(f"no pass {', '.join(unknown)} in these frames (they have: "
+                             f"{', '.join(v.name for v in names)})", folder)
+        names = [next(v for v in names if v.name == p) for p in passes]
     shape = images[0].shape
     for (f, p), im in zip(files, images):
         if im.shape != shape:
@@ -266,13 +274,15 @@ def add_arguments(p: argparse.ArgumentParser):
     p.add_argument("--no-sheet", action="store_true", help="no contact sheet")
     p.add_argument("--max-width", type=int, default=640, help="reduce wider pictures to this (default 640)")
     p.add_argument("--fps", type=float, default=24.0, help="flipbook speed (default 24)")
+    p.add_argument("--passes", metavar="beauty,diffuse_key", help="only these passes (default: all)")
 
 
 def run(args) -> int:
     if args.max_width < 8:
         raise InputError(f"--max-width {args.max_width}: must be at least 8 pixels")
-    a = load_shot(args.dir, args.max_width)
-    b = load_shot(args.compare, args.max_width) if args.compare else None
+    passes = [p.strip() for p in args.passes.split(",") if p.strip()] if args.passes else None
+    a = load_shot(args.dir, args.max_width, passes)
+    b = load_shot(args.compare, args.max_width, passes) if args.compare else None
     out = Path(args.output) if args.output else Path(args.dir) / "review.html"
     write_text(out, page(a, b, args.fps))
     print(out)

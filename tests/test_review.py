@@ -83,3 +83,10 @@ def test_command_writes_page_and_contact_sheet(tmp_path):
 def test_empty_folder_is_a_clear_error(tmp_path):
     code, out, err = run_cli("review", tmp_path)
     assert code == 1 and "no .exr files" in err and str(tmp_path) in err
+
+
+def test_passes_option_keeps_the_named_passes(tmp_path):
+    write_frames(tmp_path, frames=(1,))
+    assert [v.name for v in review.load_shot(tmp_path, passes=["shadow_key", "beauty"]).views] == ["shadow_key", "beauty"]
+    code, _, err = run_cli("review", tmp_path, "--passes", "beauty,specular_rim")
+    assert code == 1 and "no pass specular_rim" in err and "diffuse_key" in err
