@@ -103,7 +103,7 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
 
     def on_done(job, r: FrameResult):
         done[job[1]] = r
-        bar.set_postfix_str(f"frame {r.frame} {r.seconds:.2f}s{' (cached hair)' if r.cached else ''}")
+        bar.set_postfix_str(f"frame {r.frame} {r.seconds:.2f}s{' (cached hair)' if r.cached else ''}", refresh=False)
         bar.update(1)
         if not r.ok:
             bar.write(f"hairpass: frame {r.frame} failed: {r.message}", file=sys.stderr)
