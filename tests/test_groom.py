@@ -296,3 +296,27 @@ def test_docs_tables_match_the_parameter_table():
     from hairpass.groom.params import GUARD_PARAMS, PARAMS, table_markdown
     doc = (Path(__file__).resolve().parent.parent / "docs" / "groom.md").read_text()
     assert table_markdown(PARAMS) in doc and table_markdown(GUARD_PARAMS) in doc
+
+
+def test_comb_map_is_an_object_space_direction(tmp_path):
+    import skimage.io
+    img = np.zeros((4, 4, 3), np.uint8)
+    img[..., 0], img[..., 1], img[..., 2] = 255, 128, 128  # RGB*2-1 ~ (+1, 0, 0): comb toward +x
+    skimage.io.imsave(tmp_path / "comb.png", img, check_contrast=False)
+    by_map = groom(grid(4), plain(comb_map=str(tmp_path / "comb.png"), comb_strength=0.5))
+    by_vec = groom(grid(4), plain(comb_direction=[1.0, 0.0, 0.0], comb_strength=0.5))
+    assert np.allclose(by_map.cvs, by_vec.cvs, atol=2e-3)
+
+
+def test_cli_frames_write_one_file_per_frame(tmp_path):
+    from conftest import run_cli
+    from hairpass import controlfile
+    rest = bumpy()
+    obj.write(tmp_path / "rest.obj", rest)
+    for f, dy in ((1, 0.0), (2, 0.5)):
+        obj.write(tmp_path / f"anim.{f:04d}.obj", moved(rest, np.eye(3), [0, dy, 0]))
+    code, _, err = run_cli("groom", tmp_path / "rest.obj", "-o", tmp_path / "ch.####.hpc",
+                           "--frame", tmp_path / "anim.####.obj", "--frames", "1-2")
+    assert code == 0, err
+    a, b = controlfile.read(tmp_path / "ch.0001.hpc"), controlfile.read(tmp_path / "ch.0002.hpc")
+    assert np.allclose(b.cvs - a.cvs, [0, 0.5, 0], atol=1e-6) and np.array_equal(a.rest_area, b.rest_area)
