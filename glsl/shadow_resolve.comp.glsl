@@ -69,7 +69,9 @@ void feed(float z, float v) {
             return;
         }
         float dz = z - c_z;
-        float lo = max(c_lo, (v - hp_sm_eps - c_w) / dz);
+        // the band is clipped at 0 so that no segment ends below it (clamping an end afterwards would
+        // tilt the whole segment out of its band)
+        float lo = max(c_lo, (max(v - hp_sm_eps, 0.0) - c_w) / dz);
         float hi = min(c_hi, (v + hp_sm_eps - c_w) / dz);
         if (lo <= hi) {
             c_lo = lo; c_hi = hi; l_z = z;

@@ -131,7 +131,7 @@ def _raster(ctx, geom, frame, heads, frags, counter, capacity, y0, y1) -> int:
     geom.draw_hair(prog)
     ctx.memory_barrier()
     fbo.scissor = None
-    fbo.release()
+    raster.release_framebuffer(ctx, fbo)
     return int(np.frombuffer(counter.read(), np.uint32)[0])
 
 
@@ -187,3 +187,40 @@ def _resolve(ctx, heads, frags, n_frag, skin_tex, frame, eps, y0, y1):
         dummy.release()
     index = np.stack([off.astype(np.uint32), cnt.astype(np.uint32)], axis=1).reshape(y1 - y0, res, 2)
     return index, pool
+
+
+def resolve_fragments(ctx, frame: LightFrame, texel, depth, alpha, mask, eps: float,
+                      skin_depth: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Run the GPU resolve and compaction on given fragments (for tests and tools) -> (index, pool).
+
+    texel: (F,) int texel index y * res + x; depth: (F,) float32 light depth; alpha: (F,) in [0, 1];
+    mask: (F,) uint16 covered samples; skin_depth: (res, res) float32 (FAR where none) or None.
+    The lists are linked in the order given, as the raster's atomics would link them in some order.
+    """
+    import moderngl
+
+    res = frame.resolution
+    texel = np.asarray(texel, np.int64)
+    F = len(texel)
+    heads = np.full(res * res, END, np.uint32)
+    nxt = np.full(F, END, np.uint32)
+    for i in range(F):   # small test inputs: prepend as atomicExchange does
+        nxt[i] = heads[texel[i]]
+        heads[texel[i]] = i
+    rec = np.zeros((max(F, 1), 3), np.uint32)
+    rec[:F, 0] = nxt
+    rec[:F, 1] = np.asarray(depth, np.float32).view(np.uint32)
+    a = np.round(np.clip(np.asarray(alpha, np.float64), 0, 1) * 65535).astype(np.uint32)
+    rec[:F, 2] = (a << 16) | np.asarray(mask, np.uint32)
+    hb, fb = ctx.buffer(heads.tobytes()), ctx.buffer(rec.tobytes())
+    skin_tex = None
+    if skin_depth is not None:
+        skin_tex = ctx.texture((res, res), 1, np.ascontiguousarray(skin_depth, np.float32).tobytes(), dtype="f4")
+        skin_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    try:
+        return _resolve(ctx, hb, fb, F, skin_tex, frame, eps, 0, res)
+    finally:
+        hb.release()
+        fb.release()
+        if skin_tex is not None:
+            skin_tex.release()

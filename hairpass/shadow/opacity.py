@@ -54,7 +54,7 @@ def build(ctx, geom: raster.Geometry, frame, layer_depth: float, skin_tex=None):
     ctx.blend_func = moderngl.DEFAULT_BLENDING
     layers = np.frombuffer(tau.read(), np.float32).reshape(res * res * 4).copy()
     f = raster.read_r32f(front)
-    fbo.release()
+    raster.release_framebuffer(ctx, fbo)
     tau.release()
     front.release()
     s = raster.read_r32f(skin_tex) if skin_tex is not None else np.full((res, res), raster.FAR, np.float32)

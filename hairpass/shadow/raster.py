@@ -8,6 +8,8 @@ here make nearest-depth maps (skin, hair); the deep and opacity passes live in `
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from .. import glsl
@@ -19,15 +21,23 @@ DILATE = 0.7072         # texels: half a texel's diagonal, so every texel the ri
 MIN_WIDTH = 0.5         # texels: two sample spacings; thinner hair is widened, its opacity scaled down
 FAR = 1e30              # "no surface" in depth maps
 
-_programs: dict = {}
+# per context (weakly: a released context's programs go with it): key -> program or framebuffer
+_cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _objects(ctx) -> dict:
+    d = _cache.get(ctx)
+    if d is None:
+        d = _cache[ctx] = {}
+    return d
 
 
 def program(ctx, key: str, **kwargs):
     """A shadow program, compiled once per context."""
-    k = (id(ctx), key)
-    if k not in _programs:
-        _programs[k] = kwargs.pop("compute")(ctx) if "compute" in kwargs else glsl.program(ctx, **kwargs)
-    return _programs[k]
+    d = _objects(ctx)
+    if key not in d:
+        d[key] = kwargs.pop("compute")(ctx) if "compute" in kwargs else glsl.program(ctx, **kwargs)
+    return d[key]
 
 
 def ribbon_program(ctx, fragment: str, defines: dict | None = None):
@@ -39,6 +49,16 @@ def ribbon_program(ctx, fragment: str, defines: dict | None = None):
 def compute_program(ctx, name: str, defines: dict | None = None):
     key = "comp:" + name + ":" + ",".join(f"{a}={b}" for a, b in sorted((defines or {}).items()))
     return program(ctx, key, compute=lambda c: glsl.compute(c, name, defines))
+
+
+def release_framebuffer(ctx, fbo):
+    """Release a framebuffer we bound, binding a kept 1 x 1 one first: moderngl re-binds the last bound
+    framebuffer after creating the next one, which is an error if that one was deleted."""
+    d = _objects(ctx)
+    if "parking-fbo" not in d:
+        d["parking-fbo"] = ctx.empty_framebuffer((1, 1))
+    d["parking-fbo"].use()
+    fbo.release()
 
 
 def set_uniform(prog, name: str, value):
@@ -85,9 +105,16 @@ class Geometry:
             return
         vao = self._vaos.get(("hair", id(prog)))
         if vao is None:
-            vao = self.ctx.vertex_array(
-                prog, [(self.hair_buffer, "3f 3f 3f 3f 2f 2f/i", "in_p0", "in_p1", "in_p2", "in_p3",
-                        "in_width", "in_opacity")], skip_errors=True)
+            # attributes a program does not use (optimised out) become padding of the same size
+            fmt, names = [], []
+            for name, n in (("in_p0", 3), ("in_p1", 3), ("in_p2", 3), ("in_p3", 3), ("in_width", 2),
+                            ("in_opacity", 2)):
+                if name in prog:
+                    fmt.append(f"{n}f")
+                    names.append(name)
+                else:
+                    fmt.append(f"{4 * n}x")
+            vao = self.ctx.vertex_array(prog, [(self.hair_buffer, " ".join(fmt) + "/i", *names)])
             self._vaos[("hair", id(prog))] = vao
         import moderngl
         vao.render(moderngl.TRIANGLE_STRIP, vertices=2 * (SEGMENTS + 1), instances=self.n_hairs)
@@ -143,7 +170,7 @@ def nearest_depth(ctx, geom: Geometry, frame: LightFrame, what: str, coverage: b
         set_uniform(prog, "hp_sm_min_width", MIN_WIDTH if coverage else 0.0)
         geom.draw_hair(prog)
     ctx.disable(moderngl.DEPTH_TEST)
-    fbo.release()
+    release_framebuffer(ctx, fbo)
     depth.release()
     return tex
 
