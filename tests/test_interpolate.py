@@ -159,7 +159,7 @@ def test_bad_density_is_an_input_error():
         interpolate(ch)
     with pytest.raises(InputError, match="clump"):
         InterpolateOptions(clump=2).check()
-    with pytest.raises(InputError, match="not available yet"):
+    with pytest.raises(InputError, match="save_params = true"):  # no groom parameters in the file
         interpolate(one_triangle(), InterpolateOptions(params=True))
 
 

@@ -154,6 +154,10 @@ def groom(rest: Mesh, params=None, pose: Mesh | None = None) -> ControlHairs:
                       "twist_rolloff": twist_rolloff, "orientation": orient.astype(np.float32),
                       "direction": z.astype(np.float32), "bend_direction": bd.astype(np.float32),
                       "frame": Fp[pv].reshape(-1, 9).astype(np.float32)}
+        # before the per-point randomness: gerrycurl's parameter-space mode draws each hair's own (§5.4)
+        for name in ("length", "bend", "twist", "orientation"):
+            params_out[f"{name}_value"] = get(name)
+            params_out[f"{name}_random"] = get(f"{name}_random")
     ch = ControlHairs(
         triangle_id=np.arange(len(rest.triangles), dtype=np.int64),
         triangles=tri,

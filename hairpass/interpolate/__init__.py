@@ -23,7 +23,7 @@ Options (``InterpolateOptions``), every one documented once here:
 | lod_camera | scene.Camera or None | None | the camera that sees the hair (per-triangle f from view depth) |
 | lod_detail | float or None | None | RunProgram's detail: pixel area of the bound (one f for all: target × detail / hairs) |
 | lod_band | float | 0.1 | rank width over which hairs near the cut thin out |
-| params | bool | False | parameter-space interpolation (§5.4): interpolate groom parameters, grow each hair |
+| params | bool | False | parameter-space interpolation (§5.4, :mod:`.params`): interpolate the groom parameters, draw each hair's own randomness, grow it |
 | guard | bool | True | append the control file's guard hairs (off where they are written inline elsewhere) |
 """
 
@@ -37,6 +37,7 @@ import numpy as np
 from ..errors import InputError
 from ..model import ControlHairs, Hairs
 from . import modes, reference, sampling
+from . import params as params_mode
 from .sampling import counts
 
 __all__ = ["InterpolateOptions", "interpolate", "iter_interpolate", "counts", "expected_count"]
@@ -122,10 +123,12 @@ def iter_interpolate(ch: ControlHairs, options: InterpolateOptions | None = None
     clump_steps = modes.clump_n(ch.rest_area, o.clump_size) if o.clump > 0 else None
     grow = None
     if o.params:
-        # §5.4's parameter-space mode needs hairpass.groom's vectorised grow wired to interpolated
-        # parameters and per-hair randomness: not built yet, so say so rather than fall back silently
-        raise InputError("parameter-space interpolation (params / --params) is not available yet; "
-                         "interpolate the control hairs' CVs (leave the option off)")
+        # §5.4: grow each hair from the interpolated groom parameters and its own draws (numpy, both backends)
+        tb = params_mode.table(ch)
+
+        def grow(P, tri, k, bary, corners):
+            r = params_mode.draws(pk.fid[tri], o.seed, k)
+            return params_mode.grow_hairs(tb, P[:, 0, :], corners, bary, r)
     need_bary = bool(o.smooth_roots) or o.clump > 0 or grow is not None
     if o.backend == "jit":
         from . import kernel
