@@ -130,16 +130,21 @@ def frame_rib(scene, frame: int | None, out: Path, image: str, cache: bool = Fal
         src = Path(frame_path(hair["control"], frame) if has_pattern(hair["control"]) else hair["control"])
         ch = controlfile.read(src)
         seed = f" --seed {hair['seed']}" if hair.get("seed") else ""
+        grown = bool(hair.get("params"))  # parameter-space mode: hairs grow past the CVs' hull
         if cache:
             from .interpolate import InterpolateOptions, iter_interpolate
 
             archive = base / f"{out.stem}.hair{tag}.rib"
-            rib.write(archive, iter_interpolate(ch, InterpolateOptions(seed=hair.get("seed") or 0, guard=False)),
+            rib.write(archive, iter_interpolate(ch, InterpolateOptions(seed=hair.get("seed") or 0, guard=False,
+                                                                       params=grown)),
                       binary=binary)
             s.write(f'ReadArchive "{_rel(archive, base)}"\n')
         else:
-            b = ch.bound()
-            s.write(f'Procedural "RunProgram" ["gerrycurl" "{_rel(src, base)} --no-guard{seed}"] '
+            from .interpolate import params as params_mode
+
+            b = params_mode.bound(ch) if grown else ch.bound()
+            flags = seed + (" --params" if grown else "")
+            s.write(f'Procedural "RunProgram" ["gerrycurl" "{_rel(src, base)} --no-guard{flags}"] '
                     f"[{_f([b[0, 0], b[1, 0], b[0, 1], b[1, 1], b[0, 2], b[1, 2]])}]\n")
         if ch.guard is not None and len(ch.guard):
             s.write(rib.to_bytes(ch.guard).decode("ascii"))

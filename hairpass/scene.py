@@ -55,6 +55,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "rib": ("str", None, "pre-interpolated Curves (a RIB archive): the cache path"),
         "opacity": ("opacity", 1.0, "hair opacity: a number, or [root, tip]"),
         "seed": ("int", 0, "global seed of the interpolation (0: the control file's own streams)"),
+        "params": ("bool", False, "parameter-space interpolation (gerrycurl --params, §5.4): grow each hair from the groom's parameters and its own randomness; the groom needs save_params = true"),
         "curves": ("strlist", [], "more hair to render beside it: .hair (Cem Yuksel), .usd/.usda/.usdc, .rib"),
     },
 }

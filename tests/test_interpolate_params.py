@@ -205,3 +205,29 @@ def test_cli_params(combed, tmp_path):
     controlfile.write(tmp_path / "plain.xml", plain)
     code, _, err = run_cli("interpolate", tmp_path / "plain.xml", "-o", tmp_path / "p.npz", "--params")
     assert code != 0 and "save_params" in err and "Traceback" not in err
+
+
+def test_scene_hair_params_in_rib_and_renderer(combed, tmp_path):
+    """``[hair] params = true``: `hairpass rib` asks gerrycurl for --params with a bound holding the
+    grown hairs; the renderer's hairs and the cache archive are the parameter-space hairs."""
+    import re
+
+    from conftest import run_cli
+
+    from hairpass import rib, scene
+    from hairpass.render.sources import load_hairs
+
+    controlfile.write(tmp_path / "ch.xml", combed)
+    (tmp_path / "scene.toml").write_text('[camera]\nposition = [0.5, 0.5, 3.0]\nresolution = [64, 48]\n'
+                                         '[[light]]\nname = "key"\n[hair]\ncontrol = "ch.xml"\nparams = true\n')
+    code, _, err = run_cli("rib", tmp_path / "scene.toml", "-o", tmp_path / "s.rib")
+    assert code == 0, err
+    m = re.search(r'"ch\.xml --no-guard --params"\] \[([^\]]*)\]', (tmp_path / "s.rib").read_text())
+    assert m
+    b = np.array(m.group(1).split(), float).reshape(3, 2).T
+    h = interpolate(combed, PARAMS)
+    assert np.all(h.P >= b[0] - 1e-6) and np.all(h.P <= b[1] + 1e-6)
+    assert np.array_equal(load_hairs(scene.load(tmp_path / "scene.toml")).P, h.P)
+    code, _, err = run_cli("rib", tmp_path / "scene.toml", "-o", tmp_path / "c.rib", "--cache")
+    assert code == 0, err
+    assert np.array_equal(rib.read_curves(tmp_path / "c.hair.rib").P, h.P)

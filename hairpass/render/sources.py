@@ -26,7 +26,8 @@ def load_hairs(scene, frame=None) -> Hairs:
         from ..interpolate import InterpolateOptions, interpolate
 
         ch = controlfile.read(_frame_file(hair["control"], frame))
-        parts.append(interpolate(ch, InterpolateOptions(seed=int(hair.get("seed") or 0))))
+        parts.append(interpolate(ch, InterpolateOptions(seed=int(hair.get("seed") or 0),
+                                                        params=bool(hair.get("params")))))
     if hair.get("rib"):
         from .. import rib
 
