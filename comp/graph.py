@@ -218,11 +218,20 @@ class Node:
 # --- the cache --------------------------------------------------------------------------------
 
 class Cache:
-    """A least-recently-used map from content hash to result, bounded in bytes."""
+    """A least-recently-used map from content hash to result, bounded in bytes.
 
-    def __init__(self, max_bytes: int = 2 << 30):
+    Besides the bound, each slot (a node for one frame, region and proxy) keeps only its last
+    ``versions`` results: tweaking a value back and forth stays instant, while the results of
+    values long gone are freed at once — their memory is then reused by the next result, which in
+    numpy is several times cheaper than touching fresh pages.
+    """
+
+    def __init__(self, max_bytes: int = 2 << 30, versions: int = 2):
         self.max_bytes = max_bytes
+        self.versions = versions
         self._d: OrderedDict[str, tuple[Planes, int]] = OrderedDict()
+        self._slots: dict = {}     # slot -> its keys, least recently used first
+        self._slot_of: dict = {}   # key -> slot
         self.bytes = 0
         self.hits = 0
         self.misses = 0
@@ -233,22 +242,41 @@ class Cache:
             self.misses += 1
             return None
         self._d.move_to_end(key)
+        keys = self._slots.get(self._slot_of.get(key))
+        if keys is not None:  # the slot's versions are kept in order of use too
+            keys.remove(key)
+            keys.append(key)
         self.hits += 1
         return e[0]
 
-    def put(self, key: str, value: Planes, nbytes: int) -> None:
+    def put(self, key: str, value: Planes, nbytes: int, slot=None) -> None:
         if key in self._d or nbytes > self.max_bytes:
             return
         for a in value.layers.values():
             a.flags.writeable = False
         self._d[key] = (value, nbytes)
         self.bytes += nbytes
+        if slot is not None:
+            keys = self._slots.setdefault(slot, [])
+            keys.append(key)
+            self._slot_of[key] = slot
+            while len(keys) > self.versions:
+                self._drop(keys.pop(0))
         while self.bytes > self.max_bytes:
-            _, (_, n) = self._d.popitem(last=False)
-            self.bytes -= n
+            self._drop(next(iter(self._d)))
+
+    def _drop(self, key: str) -> None:
+        e = self._d.pop(key, None)
+        if e is not None:
+            self.bytes -= e[1]
+        slot = self._slot_of.pop(key, None)
+        if slot is not None and key in self._slots.get(slot, ()):
+            self._slots[slot].remove(key)
 
     def clear(self) -> None:
         self._d.clear()
+        self._slots.clear()
+        self._slot_of.clear()
         self.bytes = 0
 
     def __len__(self):
@@ -413,7 +441,7 @@ class Graph:
             out = node.compute(req, inputs)
             self.computed[name] += 1
             if node.cacheable:
-                self.cache.put(key, out, out.nbytes_new(inputs.values()))
+                self.cache.put(key, out, out.nbytes_new(inputs.values()), slot=(name, req))
         memo[key] = out
         return out
 

@@ -1,9 +1,13 @@
 """The value that flows between compositor nodes: the layers of one frame, or of a region of it.
 
-A :class:`Planes` holds, like a Nuke stream, a main layer ``""`` (premultiplied R G B A, (h, w, 4)
-float32) and any number of other layers (``diffuse_key`` (h, w, 3), ``shadow_key`` (h, w, 1), ...)
-that nodes pass through untouched from their primary input. Arrays are shared, never copied, between
-nodes; cached arrays are read-only, so a node that changes pixels always writes a new array.
+A :class:`Planes` holds, like a Nuke stream, a main layer ``""`` (premultiplied R G B A) and any
+number of other layers (``diffuse_key`` RGB, ``shadow_key`` Y, ...) that nodes pass through untouched
+from their primary input. Arrays are shared, never copied, between nodes; cached arrays are
+read-only, so a node that changes pixels always writes a new array.
+
+Layout: planar, (C, h, w) float32 per layer, so that a per-channel operation runs over contiguous
+memory (4-10× faster in numpy than on interleaved (h, w, C) with broadcasting). The rest of hairpass
+uses (h, w, C); :attr:`Planes.rgba` and :meth:`Planes.layer` give those views, :func:`planes` takes them.
 
 Coordinates: row 0 is the top of the picture. ``box = (x0, y0, x1, y1)`` is where the arrays lie in
 the whole picture (``format = (width, height)``), both at the evaluation's proxy scale.
@@ -22,7 +26,7 @@ Box = tuple[int, int, int, int]
 
 @dataclass(frozen=True, eq=False)
 class Planes:
-    """Layers of one frame. ``layers[""]``: (h, w, 4) float32 premultiplied RGBA; others (h, w, C)."""
+    """Layers of one frame. ``layers[""]``: (4, h, w) float32 premultiplied RGBA; others (C, h, w)."""
 
     layers: dict[str, np.ndarray]
     format: tuple[int, int]
@@ -30,17 +34,27 @@ class Planes:
     meta: dict = field(default_factory=dict)
 
     @property
-    def rgba(self) -> np.ndarray:
+    def main(self) -> np.ndarray:
+        """The main layer, planar (4, h, w)."""
         return self.layers[""]
+
+    @property
+    def rgba(self) -> np.ndarray:
+        """The main layer as an (h, w, 4) view."""
+        return self.layers[""].transpose(1, 2, 0)
+
+    def layer(self, name: str) -> np.ndarray:
+        """A layer as an (h, w, C) view."""
+        return self.layers[name].transpose(1, 2, 0)
 
     @property
     def size(self) -> tuple[int, int]:
         """(h, w) of the arrays."""
         return (self.box[3] - self.box[1], self.box[2] - self.box[0])
 
-    def with_rgba(self, rgba: np.ndarray) -> "Planes":
-        """The same stream with a new main layer."""
-        return self.with_layers({"": rgba})
+    def with_main(self, main: np.ndarray) -> "Planes":
+        """The same stream with a new main layer (4, h, w)."""
+        return self.with_layers({"": main})
 
     def with_layers(self, new: dict[str, np.ndarray]) -> "Planes":
         layers = dict(self.layers)
@@ -51,7 +65,7 @@ class Planes:
         """Channel name (``A``, ``diffuse_key.R``, ``shadow_key.Y``) -> (layer, index)."""
         out = {}
         for layer, a in self.layers.items():
-            for i, c in enumerate(channel_names(layer, a.shape[2])):
+            for i, c in enumerate(channel_names(layer, a.shape[0])):
                 out[c] = (layer, i)
         return out
 
@@ -61,7 +75,7 @@ class Planes:
         if where is None:
             raise KeyError(f"no channel '{name}' (there are: {', '.join(sorted(self.channels()))})")
         layer, i = where
-        return self.layers[layer][..., i]
+        return self.layers[layer][i]
 
     def nbytes_new(self, inputs) -> int:
         """Bytes of the arrays this stream holds that none of ``inputs`` holds (for the cache bound)."""
@@ -70,34 +84,42 @@ class Planes:
 
 
 def planes(rgba: np.ndarray, **layers: np.ndarray) -> Planes:
-    """A whole-picture stream from arrays: ``rgba`` (h, w, 4) and named layers (h, w, C) or (h, w)."""
-    rgba = np.asarray(rgba, np.float32)
-    h, w = rgba.shape[:2]
-    out = {"": rgba}
-    for k, a in layers.items():
+    """A whole-picture stream from (h, w, 4) RGBA and named (h, w, C) or (h, w) layers."""
+    def planar(a):
         a = np.asarray(a, np.float32)
-        out[k] = a[..., None] if a.ndim == 2 else a
+        return np.ascontiguousarray((a[..., None] if a.ndim == 2 else a).transpose(2, 0, 1))
+
+    main = planar(rgba)
+    h, w = main.shape[1:]
+    out = {"": main}
+    out.update({k: planar(a) for k, a in layers.items()})
     return Planes(out, (w, h), (0, 0, w, h))
 
 
-def unpremultiply(rgba: np.ndarray) -> np.ndarray:
-    """RGB / A where A > 0; where A = 0 the colour is left as it is (as Nuke and Shake do)."""
-    out = rgba.copy()
-    a = rgba[..., 3:4]
-    np.divide(rgba[..., :3], a, out=out[..., :3], where=a > 0)
+def unpremultiply(main: np.ndarray) -> np.ndarray:
+    """(4, h, w): RGB / A where A > 0; where A = 0 the colour is left as it is (as Nuke and Shake do)."""
+    out = np.empty_like(main)
+    a = main[3]
+    inv = np.divide(1.0, a, out=np.ones_like(a), where=a > 0)
+    np.multiply(main[:3], inv, out=out[:3])
+    out[3] = a
     return out
 
 
-def premultiply(rgba: np.ndarray) -> np.ndarray:
-    """RGB × A; A unchanged."""
-    out = rgba.copy()
-    out[..., :3] *= rgba[..., 3:4]
+def premultiply(main: np.ndarray) -> np.ndarray:
+    """(4, h, w): RGB × A; A unchanged."""
+    out = np.empty_like(main)
+    np.multiply(main[:3], main[3], out=out[:3])
+    out[3] = main[3]
     return out
+
+
+LUMA = np.array([0.2126, 0.7152, 0.0722], np.float32)
 
 
 def luminance(rgb: np.ndarray) -> np.ndarray:
-    """Rec.709 / sRGB luminance weights (the renderer's working primaries), (h, w)."""
-    return rgb @ np.array([0.2126, 0.7152, 0.0722], np.float32)
+    """(3, h, w) -> (h, w): Rec.709 / sRGB luminance (the renderer's working primaries)."""
+    return LUMA[0] * rgb[0] + LUMA[1] * rgb[1] + LUMA[2] * rgb[2]
 
 
 def intersect(a: Box, b: Box) -> Box:
@@ -110,15 +132,15 @@ def full_box(format: tuple[int, int]) -> Box:
 
 
 def take_box(a: np.ndarray, have: Box, want: Box) -> np.ndarray:
-    """The part ``want`` of an array that covers ``have``, zero where ``have`` does not reach."""
+    """The part ``want`` of a (C, h, w) array covering ``have``, zero where ``have`` does not reach."""
     if have == want:
         return a
     inner = intersect(have, want)
     h, w = want[3] - want[1], want[2] - want[0]
-    if inner == (want[0], want[1], want[2], want[3]):
-        return a[inner[1] - have[1]: inner[3] - have[1], inner[0] - have[0]: inner[2] - have[0]]
-    out = np.zeros((h, w) + a.shape[2:], a.dtype)
+    src = a[:, inner[1] - have[1]: inner[3] - have[1], inner[0] - have[0]: inner[2] - have[0]]
+    if inner == want:
+        return src
+    out = np.zeros(a.shape[:1] + (h, w), a.dtype)
     if inner[2] > inner[0] and inner[3] > inner[1]:
-        out[inner[1] - want[1]: inner[3] - want[1], inner[0] - want[0]: inner[2] - want[0]] = \
-            a[inner[1] - have[1]: inner[3] - have[1], inner[0] - have[0]: inner[2] - have[0]]
+        out[:, inner[1] - want[1]: inner[3] - want[1], inner[0] - want[0]: inner[2] - want[0]] = src
     return out

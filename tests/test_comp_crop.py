@@ -13,7 +13,7 @@ def test_crop_is_slicing_and_pads_with_black(tmp_path):
     out = g.evaluate()
     assert out.format == (7, 5)
     np.testing.assert_array_equal(out.rgba, rgba[3:8, 2:9])
-    np.testing.assert_array_equal(out.layers["depth"][..., 0], rgba[3:8, 2:9, 0])
+    np.testing.assert_array_equal(out.layer("depth")[..., 0], rgba[3:8, 2:9, 0])
     g["c"].set(box=[-2, 8, 4, 12])  # past the left and the bottom
     out = g.evaluate().rgba
     assert out.shape == (4, 6, 4)

@@ -37,7 +37,7 @@ def test_resize_nearest_upscale_is_repeat_and_shrink_keeps_constants():
     img = np.random.default_rng(2).random((4, 6, 4)).astype(np.float32)
     up = Resize(scale=2.0, order=0).apply(in_=planes(img, v=img[..., 0]))
     np.testing.assert_array_equal(up.rgba, img.repeat(2, 0).repeat(2, 1))
-    assert up.layers["v"].shape == (8, 12, 1) and up.format == (12, 8)
+    assert up.layer("v").shape == (8, 12, 1) and up.format == (12, 8)
     const = np.full((8, 8, 4), 0.25, np.float32)
     np.testing.assert_allclose(Resize(width=3).apply(in_=planes(const)).rgba, 0.25, rtol=1e-6)
     assert Resize(width=3).apply(in_=planes(const)).format == (3, 3)

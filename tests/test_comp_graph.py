@@ -162,3 +162,17 @@ def test_inputs_of_different_sizes():
     g.add("Over", "o", {"fg": "a", "bg": "b"})
     with pytest.raises(GraphError, match="node 'o' \\(Over\\): inputs differ in size"):
         g.evaluate()
+
+
+def test_a_node_keeps_its_last_two_versions(passes):
+    g = chain(passes[0])
+    g.evaluate("bright", frame=1)
+    for v in (0.6, 0.5, 0.6, 0.5):  # toggling between two values: all hits after the first of each
+        g["bright"].set(value=v)
+        g.evaluate("bright", frame=1)
+    assert g.computed["bright"] == 2
+    g["bright"].set(value=0.7)
+    g.evaluate("bright", frame=1)
+    g["bright"].set(value=0.6)  # pushed out by 0.5 and 0.7
+    g.evaluate("bright", frame=1)
+    assert g.computed["bright"] == 4

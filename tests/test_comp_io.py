@@ -24,7 +24,7 @@ def test_read_by_frame_and_layer(tmp_path):
     g.add("Read", "r", file=str(tmp_path / "in.####.exr"))
     p1, p2 = g.evaluate(frame=1), g.evaluate(frame=2)
     np.testing.assert_allclose(p1.rgba[..., 0], 0.1)
-    np.testing.assert_allclose(p2.layers["diffuse_key"], 0.4)
+    np.testing.assert_allclose(p2.layer("diffuse_key"), 0.4)
     assert set(p1.layers) == {"", "diffuse_key", "shadow_key"} and p1.format == (8, 6)
     g["r"].set(layers=["shadow_key"])
     assert set(g.evaluate(frame=1).layers) == {"", "shadow_key"}

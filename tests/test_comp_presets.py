@@ -87,11 +87,10 @@ def test_matches_the_renderers_beauty_on_a_rendered_frame(gl, tmp_path):
     ok = np.isfinite(L[""]).all(-1)  # (a pixel the renderer got wrong is its bug, not the comp's)
     assert ok.mean() > 0.99
     hair = g.evaluate("hair").rgba
-    np.seterr(invalid="ignore")  # the renderer's non-finite pixels, if any, are left out below
-    d = np.abs(hair - L[""])[ok]
-    assert d.max() < TOL_MAX and d.mean() < TOL_MEAN, (d.max(), d.mean())
     out = g.evaluate().rgba
     e = expected(L, ("key", "rim"))
-    d = np.abs(out - e)[ok]
-    assert d.max() < TOL_MAX and d.mean() < TOL_MEAN
+    with np.errstate(invalid="ignore"):  # the renderer's non-finite pixels, if any, are left out
+        d_hair, d_out = np.abs(hair - L[""])[ok], np.abs(out - e)[ok]
+    assert d_hair.max() < TOL_MAX and d_hair.mean() < TOL_MEAN, (d_hair.max(), d_hair.mean())
+    assert d_out.max() < TOL_MAX and d_out.mean() < TOL_MEAN
     assert (out[..., 3][ok] >= L[""][..., 3][ok] - 1e-6).all()  # the skin fills in under the hair

@@ -43,10 +43,10 @@ def test_single_lobe_is_kajiya_kay_and_flat_hair_is_lit_by_the_skin_normal():
     tl, te = T @ L, np.sum(T * E, -1)
     spec = 0.5 * np.maximum(np.sqrt(1 - tl ** 2) * np.sqrt(1 - te ** 2) - tl * te, 0) ** 40
     diff = 0.8 * np.maximum(S @ L, 0)
-    np.testing.assert_allclose(out.layers["specular_key"], (spec[..., None] * A).repeat(3, -1), atol=2e-5)
-    np.testing.assert_allclose(out.layers["diffuse_key"], (diff[..., None] * A).repeat(3, -1), atol=2e-5)
-    assert (out.layers["diffuse_key"][0, 0] == 0).all()  # A = 0: nothing, and no NaN
-    assert np.isfinite(out.layers["specular_key"]).all()
+    np.testing.assert_allclose(out.layer("specular_key"), (spec[..., None] * A).repeat(3, -1), atol=2e-5)
+    np.testing.assert_allclose(out.layer("diffuse_key"), (diff[..., None] * A).repeat(3, -1), atol=2e-5)
+    assert (out.layer("diffuse_key")[0, 0] == 0).all()  # A = 0: nothing, and no NaN
+    assert np.isfinite(out.layer("specular_key")).all()
 
 
 def test_matches_the_shading_twins_for_a_moved_light_and_other_lobes():
@@ -67,8 +67,8 @@ def test_matches_the_shading_twins_for_a_moved_light_and_other_lobes():
                             cone_angle=40.0, penumbra=5.0, intensity=2.0, colour=np.float32([1, 0.9, 0.8]))
     sh = shading.Shading(random_shift=0.0, shift_map_scale=0.0, **kw)
     d, sp = shading.shade_hair(s, light, sh, None, colour=colour.reshape(n, 3))
-    np.testing.assert_allclose(out.layers["diffuse_rim"], d.reshape(H, W, 3) * A, atol=1e-4)
-    np.testing.assert_allclose(out.layers["specular_rim"], sp.reshape(H, W, 3) * A, atol=1e-4)
+    np.testing.assert_allclose(out.layer("diffuse_rim"), d.reshape(H, W, 3) * A, atol=1e-4)
+    np.testing.assert_allclose(out.layer("specular_rim"), sp.reshape(H, W, 3) * A, atol=1e-4)
     assert out.layers["tangent"] is p.layers["tangent"]
 
 

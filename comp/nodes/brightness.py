@@ -21,12 +21,15 @@ class Brightness(Node):
     )
 
     def compute(self, req, inputs):
+        import numpy as np
+
         p, mask = inputs["in"], inputs["mask"]
-        out = p.rgba.copy()
+        out = np.empty_like(p.main)
         if mask is None:
-            out[..., :3] *= self["value"]
+            np.multiply(p.main[:3], np.float32(self["value"]), out=out[:3])
         else:
             self.same_size(p, mask)
             m = mask_of(self, mask)
-            out[..., :3] *= 1.0 + (self["value"] - 1.0) * m
-        return p.with_rgba(out)
+            np.multiply(p.main[:3], 1.0 + np.float32(self["value"] - 1.0) * m, out=out[:3])
+        out[3] = p.main[3]
+        return p.with_main(out)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from .. import colour
 from ..graph import Node, Param, register
 from ..image import premultiply, unpremultiply
@@ -21,9 +23,11 @@ class ColourSpace(Node):
 
     def compute(self, req, inputs):
         p = inputs["in"]
-        out = p.rgba.copy()
-        out[..., :3] = colour.convert(p.rgba[..., :3], self["src"], self["dst"])
-        return p.with_rgba(out)
+        out = np.empty_like(p.main)
+        m = colour.matrix(self["src"], self["dst"])
+        out[:3] = (m @ p.main[:3].reshape(3, -1)).reshape(p.main[:3].shape)
+        out[3] = p.main[3]
+        return p.with_main(out)
 
 
 @register
@@ -40,6 +44,7 @@ class DisplayTransform(Node):
 
     def compute(self, req, inputs):
         p = inputs["in"]
-        rgba = unpremultiply(p.rgba) if self["unpremultiply"] else p.rgba.copy()
-        rgba[..., :3] = colour.display(rgba[..., :3], self["display"], self["src"], self["view"])
-        return p.with_rgba(premultiply(rgba) if self["unpremultiply"] else rgba)
+        main = unpremultiply(p.main) if self["unpremultiply"] else p.main.copy()
+        rgb = np.moveaxis(main[:3], 0, -1)
+        main[:3] = np.moveaxis(colour.display(rgb, self["display"], self["src"], self["view"]), -1, 0)
+        return p.with_main(premultiply(main) if self["unpremultiply"] else main)

@@ -26,4 +26,4 @@ class Constant(Node):
         box = full_box(fmt) if req.box is None else req.box
         h, w = box[3] - box[1], box[2] - box[0]
         px = np.array(self["colour"] + (self["alpha"],), np.float32)
-        return Planes({"": np.broadcast_to(px, (h, w, 4)).copy()}, fmt, box)
+        return Planes({"": np.broadcast_to(px[:, None, None], (4, h, w)).copy()}, fmt, box)

@@ -36,13 +36,13 @@ class Blur(Node):
 
         p = inputs["in"]
         s = self["size"] * req.proxy
-        rgba = p.rgba
+        main = p.main
         if s > 0:
-            rgba = gaussian(rgba, sigma=(s, s, 0), mode="constant", cval=0.0, truncate=4.0,
+            main = gaussian(main, sigma=(0, s, s), mode="constant", cval=0.0, truncate=4.0,
                             preserve_range=True).astype(np.float32)
         want = p.box if req.box is None else req.box
         layers = {k: take_box(v, p.box, want) for k, v in p.layers.items()}
-        layers[""] = take_box(rgba, p.box, want)
+        layers[""] = take_box(main, p.box, want)
         return Planes(layers, p.format, want, p.meta)
 
 

@@ -26,14 +26,15 @@ class Grade(Node):
 
     def compute(self, req, inputs):
         p = inputs["in"]
-        rgba = unpremultiply(p.rgba) if self["premultiplied"] else p.rgba.copy()
-        c = rgba[..., :3] * np.float32(self["gain"]) + np.float32(self["offset"])
-        g = np.float32(self["gamma"])
+        main = unpremultiply(p.main) if self["premultiplied"] else p.main.copy()
+        col = lambda k: np.float32(self[k])[:, None, None]
+        c = main[:3] * col("gain") + col("offset")
+        g = col("gamma")
         if np.any(g != 1.0):
             c = np.where(c > 0, np.power(np.maximum(c, 0), 1.0 / g), c)
-        s = np.float32(self["saturation"])
+        s = col("saturation")
         if np.any(s != 1.0):
-            y = luminance(c)[..., None]
+            y = luminance(c)
             c = y + s * (c - y)
-        rgba[..., :3] = c
-        return p.with_rgba(premultiply(rgba) if self["premultiplied"] else rgba)
+        main[:3] = c
+        return p.with_main(premultiply(main) if self["premultiplied"] else main)

@@ -26,14 +26,14 @@ def proxy_format(format: tuple[int, int], proxy: float) -> tuple[int, int]:
 
 
 def resample(a: np.ndarray, size: tuple[int, int], order: int = 1) -> np.ndarray:
-    """(h, w, C) to ``size`` = (w', h') with scikit-image (anti-aliased when shrinking)."""
+    """(C, h, w) to ``size`` = (w', h') with scikit-image (anti-aliased when shrinking)."""
     from skimage.transform import resize
 
     h, w = size[1], size[0]
-    if a.shape[:2] == (h, w):
+    if a.shape[1:] == (h, w):
         return a
-    shrink = h < a.shape[0] or w < a.shape[1]
-    return resize(a, (h, w, a.shape[2]), order=order, anti_aliasing=shrink and order > 0,
+    shrink = h < a.shape[1] or w < a.shape[2]
+    return resize(a, (a.shape[0], h, w), order=order, anti_aliasing=shrink and order > 0,
                   preserve_range=True, mode="edge").astype(np.float32)
 
 
@@ -61,7 +61,7 @@ class Read(Node):
         return f"{os.path.abspath(p)}:{st.st_size}:{st.st_mtime_ns}"
 
     def compute(self, req, inputs):
-        img = exr.read(self.path(req.frame))
+        img = exr.read(self.path(req.frame), planar=True)
         keep = set(self["layers"]) | {""} if self["layers"] else None
         layers = {k: v for k, v in img.layers.items() if keep is None or k in keep}
         if keep is not None:
@@ -69,16 +69,15 @@ class Read(Node):
             if missing:
                 raise GraphError(f"{self.where()}{self.path(req.frame)} has no layer "
                                  f"{', '.join(repr(m) for m in missing)} (it has: {', '.join(sorted(img.layers))})")
-        h, w = img.shape
+        h, w = next(iter(img.layers.values())).shape[1:]
         fmt = (w, h)
         if "" not in layers:
-            layers[""] = np.zeros((h, w, 4), np.float32)
-        elif layers[""].shape[2] != 4:
+            layers[""] = np.zeros((4, h, w), np.float32)
+        elif layers[""].shape[0] != 4:  # RGB (or Y) without alpha: opaque
             a = layers[""]
-            rgba = np.zeros((h, w, 4), np.float32)
-            rgba[..., : min(3, a.shape[2])] = a[..., :3]
-            rgba[..., 3] = 1.0
-            layers[""] = rgba
+            main = np.ones((4, h, w), np.float32)
+            main[:3] = a[:3] if a.shape[0] >= 3 else a[:1]
+            layers[""] = main
         if req.proxy != 1.0:
             fmt = proxy_format(fmt, req.proxy)
             layers = {k: resample(v, fmt) for k, v in layers.items()}
@@ -136,15 +135,15 @@ def write(p: Planes, path, values: dict | None = None, where: str = ""):
                          f"(there are: {', '.join(repr(k) for k in p.layers)})")
     meta = {k: val for k, val in p.meta.items() if isinstance(val, (str, int, float))}
     meta["software"] = "hairpass comp"
-    exr.write(path, {n: p.layers[n] for n in names}, meta, compression=v["compression"], half=v["half"])
+    exr.write(path, {n: p.layer(n) for n in names}, meta, compression=v["compression"], half=v["half"])
 
 
 def write_preview(rgba: np.ndarray, path, display: str = "sRGB", alpha: bool = False, quality: int = 95):
-    """An 8-bit PNG/JPEG of premultiplied RGBA through a display transform."""
+    """An 8-bit PNG/JPEG of premultiplied (h, w, 4) RGBA through a display transform."""
     import imageio.v3 as iio
 
     path = Path(path)
-    rgb = unpremultiply(rgba)[..., :3] if alpha else rgba[..., :3]
+    rgb = unpremultiply(rgba.transpose(2, 0, 1)).transpose(1, 2, 0)[..., :3] if alpha else rgba[..., :3]
     code = np.clip(colour.display(rgb, display), 0.0, 1.0)
     if alpha and path.suffix.lower() == ".png":
         code = np.concatenate([code, np.clip(rgba[..., 3:4], 0.0, 1.0)], axis=-1)

@@ -16,9 +16,9 @@ MASK_CHANNEL = Param("mask_channel", "str", "A", "channel of the mask input used
 
 
 def mask_of(node: Node, mask) -> np.ndarray:
-    """The (h, w, 1) mask channel of a node's mask input."""
+    """The (h, w) mask channel of a node's mask input."""
     try:
-        return mask.channel(node["mask_channel"])[..., None]
+        return mask.channel(node["mask_channel"])
     except KeyError as e:
         from ..graph import GraphError
 
@@ -29,40 +29,38 @@ class _Arithmetic(Node):
     inputs = ("fg", "bg")
     params = (_CHANNELS,)
 
-    def op(self, fg, bg):
-        raise NotImplementedError
+    op = None  # a numpy ufunc
 
     def compute(self, req, inputs):
         fg, bg = inputs["fg"], inputs["bg"]
         self.same_size(fg, bg)
         n = 3 if self["channels"] == "rgb" else 4
-        out = bg.rgba.copy()
-        out[..., :n] = self.op(fg.rgba[..., :n], bg.rgba[..., :n])
-        return bg.with_rgba(out)
+        out = np.empty_like(bg.main)
+        type(self).op(fg.main[:n], bg.main[:n], out=out[:n])
+        if n == 3:
+            out[3] = bg.main[3]
+        return bg.with_main(out)
 
 
 @register
 class Multiply(_Arithmetic):
     """fg × bg (per channel)."""
 
-    def op(self, fg, bg):
-        return fg * bg
+    op = np.multiply
 
 
 @register
 class Add(_Arithmetic):
     """fg + bg."""
 
-    def op(self, fg, bg):
-        return fg + bg
+    op = np.add
 
 
 @register
 class Subtract(_Arithmetic):
     """fg − bg (Shake's ISub: foreground minus background)."""
 
-    def op(self, fg, bg):
-        return fg - bg
+    op = np.subtract
 
 
 @register
@@ -74,8 +72,10 @@ class Over(Node):
     def compute(self, req, inputs):
         fg, bg = inputs["fg"], inputs["bg"]
         self.same_size(fg, bg)
-        f = fg.rgba
-        return bg.with_rgba(f + bg.rgba * (1.0 - f[..., 3:4]))
+        f = fg.main
+        out = bg.main * (1.0 - f[3])
+        out += f
+        return bg.with_main(out)
 
 
 @register
@@ -90,7 +90,7 @@ class Inside(Node):
         fg, mask = inputs["fg"], inputs["mask"]
         self.same_size(fg, mask)
         m = mask_of(self, mask)
-        return fg.with_rgba(fg.rgba * ((1.0 - m) if self.invert else m))
+        return fg.with_main(fg.main * ((1.0 - m) if self.invert else m))
 
 
 @register
@@ -111,5 +111,8 @@ class KeyMix(Node):
         fg, bg, mask = inputs["fg"], inputs["bg"], inputs["mask"]
         self.same_size(fg, bg, mask)
         m = mask_of(self, mask)
-        b = bg.rgba
-        return bg.with_rgba(b + (fg.rgba - b) * m)
+        b = bg.main
+        out = fg.main - b
+        out *= m
+        out += b
+        return bg.with_main(out)

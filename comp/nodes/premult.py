@@ -11,7 +11,7 @@ class Premultiply(Node):
     """RGB × A."""
 
     def compute(self, req, inputs):
-        return inputs["in"].with_rgba(premultiply(inputs["in"].rgba))
+        return inputs["in"].with_main(premultiply(inputs["in"].main))
 
 
 @register
@@ -19,4 +19,4 @@ class Unpremultiply(Node):
     """RGB / A where A > 0; unchanged where A = 0 (no infinities, no NaN)."""
 
     def compute(self, req, inputs):
-        return inputs["in"].with_rgba(unpremultiply(inputs["in"].rgba))
+        return inputs["in"].with_main(unpremultiply(inputs["in"].main))

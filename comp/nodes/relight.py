@@ -93,12 +93,12 @@ class Relight(Node):
                 ln = np.linalg.norm(x, axis=-1, keepdims=True)
                 return np.where(ln > 0, x / np.where(ln > 0, ln, 1), 0).astype(np.float32)
 
-            P = (p.layers["position"] * inv)[covered]
-            T, S = unit(p.layers["tangent"]), unit(p.layers["normal"])
+            P = (p.layer("position") * inv)[covered]
+            T, S = unit(p.layer("tangent")), unit(p.layer("normal"))
             E = self.eye(p.meta) - P
             E /= np.linalg.norm(E, axis=-1, keepdims=True)
-            v = (p.layers["v"][..., 0] * inv[..., 0])[covered] if "v" in p.layers else np.zeros(n, np.float32)
-            colour = (p.layers["colour"] * inv)[covered] if "colour" in p.layers else np.ones((n, 3), np.float32)
+            v = (p.layer("v")[..., 0] * inv[..., 0])[covered] if "v" in p.layers else np.zeros(n, np.float32)
+            colour = (p.layer("colour") * inv)[covered] if "colour" in p.layers else np.ones((n, 3), np.float32)
             zeros3 = np.zeros((n, 3), np.float32)
             sample = shading.HairSample(P=P, T=T, E=E.astype(np.float32), S=S, v=v, uv=np.zeros((n, 2), np.float32),
                                         rand=np.full(n, 0.5, np.float32), root_colour=zeros3, tip_colour=zeros3)
@@ -115,4 +115,5 @@ class Relight(Node):
             diffuse[covered] = d * a[covered]
             specular[covered] = s * a[covered]
         name = self["light"]
-        return p.with_layers({f"diffuse_{name}": diffuse, f"specular_{name}": specular})
+        planar = lambda x: np.ascontiguousarray(x.transpose(2, 0, 1))
+        return p.with_layers({f"diffuse_{name}": planar(diffuse), f"specular_{name}": planar(specular)})

@@ -24,19 +24,19 @@ class Shuffle(Node):
     def compute(self, req, inputs):
         p = inputs["in"]
         h, w = p.size
-        out = np.empty((h, w, 4), np.float32)
+        out = np.empty((4, h, w), np.float32)
         chans = p.channels()
         for i, k in enumerate(("red", "green", "blue", "alpha")):
             src = self[k]
             if src in ("0", "1"):
-                out[..., i] = float(src)
+                out[i] = float(src)
                 continue
             if src not in chans:
                 raise GraphError(f"{self.where()}{k} = '{src}': no such channel "
                                  f"(there are: {', '.join(sorted(chans))}, or 0 / 1)")
             layer, j = chans[src]
-            out[..., i] = p.layers[layer][..., j]
-        return p.with_rgba(out)
+            out[i] = p.layers[layer][j]
+        return p.with_main(out)
 
 
 def layer(read, name: str, alpha: str = "A") -> dict:
