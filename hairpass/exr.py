@@ -7,6 +7,7 @@ float32 arrays with row 0 at the **top** of the picture.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -14,6 +15,9 @@ import numpy as np
 
 from .errors import InputError
 from .files import atomic_path
+
+# OpenEXR's own default is one thread; (de)compressing ZIP scanlines in parallel halves a 1080p read
+THREADS = os.cpu_count() or 1
 
 LOSSLESS = {"zip": "ZIP_COMPRESSION", "zips": "ZIPS_COMPRESSION", "piz": "PIZ_COMPRESSION",
             "rle": "RLE_COMPRESSION", "none": "NO_COMPRESSION"}
@@ -73,7 +77,7 @@ def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compres
     for k, v in (meta or {}).items():
         header[k] = _meta_value(v)
     with atomic_path(path, suffix=".exr") as tmp:
-        OpenEXR.File(header, channels).write(str(tmp))
+        OpenEXR.File(header, channels, num_threads=THREADS).write(str(tmp))
 
 
 def _meta_value(v):
@@ -89,10 +93,11 @@ def _meta_value(v):
     return str(v)
 
 
-def read(path, layers: list[str] | None = None) -> Image:
+def read(path, layers: list[str] | None = None, planar: bool = False) -> Image:
     """Read an EXR into layers: channels grouped by the prefix before the last dot.
 
-    ``layers`` restricts to those names ("" is the beauty). Raises :class:`InputError` naming the file.
+    ``layers`` restricts to those names ("" is the beauty); ``planar`` stacks each layer (C, H, W)
+    instead of (H, W, C) (the compositor's layout). Raises :class:`InputError` naming the file.
     """
     import OpenEXR
 
@@ -100,7 +105,7 @@ def read(path, layers: list[str] | None = None) -> Image:
     if not path.is_file():
         raise InputError("no such EXR file", path)
     try:
-        f = OpenEXR.File(str(path), separate_channels=True)
+        f = OpenEXR.File(str(path), separate_channels=True, num_threads=THREADS)
     except Exception as e:
         raise InputError(f"not a readable EXR file ({e})", path) from e
     part = f.parts[0]
@@ -114,7 +119,7 @@ def read(path, layers: list[str] | None = None) -> Image:
         if layers is not None and layer not in layers:
             continue
         names = _order(layer, names)
-        out[layer] = np.stack([np.asarray(chans[n].pixels, np.float32) for n in names], axis=-1)
+        out[layer] = np.stack([np.asarray(chans[n].pixels, np.float32) for n in names], axis=0 if planar else -1)
     if layers is not None:
         missing = [l for l in layers if l not in out]
         if missing:
