@@ -6,6 +6,9 @@
 // Shading is deferred to here: a node carries only (distance, hair, v, alpha), so a pixel shades
 // only the fragments it sees and the pool stays 16 bytes a fragment.
 //
+// Fragments behind the point where the transmittance falls to hp_min_transmittance ([render]
+// min_transmittance, default 1e-3; 0 blends every one) add less than that to any pass and are skipped.
+//
 // Order: the key (distance bits, hair id, node) is a total order that does not depend on the order
 // the rasteriser appended the fragments. Lists longer than HP_BATCH are done in several passes,
 // each taking the HP_BATCH nearest keys after the last one blended: any depth complexity, no drop.
@@ -20,6 +23,7 @@ layout(std430, binding = 1) readonly buffer HpNodes { uvec4 hp_nodes[]; };
 layout(std430, binding = 3) writeonly buffer HpOut { float hp_out[]; };
 
 uniform ivec4 hp_tile;    // x0, y0, width, height
+uniform float hp_min_transmittance;   // stop once less than this much light gets through ([render])
 
 // output channels of one pixel (hairpass/render/passes.py keeps the same table)
 #define HP_C_BEAUTY 0
@@ -60,7 +64,7 @@ void main() {
     uint kd[HP_BATCH], kh[HP_BATCH], kn[HP_BATCH];
     uvec3 last = uvec3(0u);
     bool first = true;
-    while (head != 0u && trans > 0.0) {
+    while (head != 0u && trans > hp_min_transmittance) {
         // the HP_BATCH smallest keys after `last`, sorted (insertion into a bounded sorted array)
         int count = 0;
         for (uint n = head; n != 0u;) {
@@ -87,7 +91,7 @@ void main() {
             kh[j] = k.y;
             kn[j] = k.z;
         }
-        for (int i = 0; i < count && trans > 0.0; ++i) {
+        for (int i = 0; i < count && trans > hp_min_transmittance; ++i) {
             uvec4 node = hp_nodes[kn[i] - 1u];
             vec2 va = unpackUnorm2x16(node.z);
             float w = va.y * trans;

@@ -17,7 +17,12 @@
 layout(points) in;
 layout(triangle_strip, max_vertices = HP_MAX_VERTICES) out;
 
+#ifdef HP_PLAIN
+// the plain baseline (bench/bench_render.py): ribbons of their true width, coverage left to MSAA
+#define HP_FOOTPRINT 0.0
+#else
 #define HP_FOOTPRINT 0.7072
+#endif
 
 #include "render_hair.glsl"
 
@@ -101,10 +106,11 @@ void main() {
         float drawn = max(w_px, hp_min_width_px);
         float reduce = drawn > 0.0 ? w_px / drawn : 0.0;
         float opacity = mix(h.opacity.x, h.opacity.y, t);
-        // the pixel footprint reaches HP_FOOTPRINT px from its centre in any direction
-        float extent = 0.5 * drawn + HP_FOOTPRINT;
+        // the pixel's square reaches (|n.x| + |n.y|) / 2 px (<= HP_FOOTPRINT) from its centre along n
+        float reach = min(0.5 * (abs(perp[i].x) + abs(perp[i].y)) + 1e-3, HP_FOOTPRINT);
+        float extent = 0.5 * drawn + reach;
         vec2 tang = vec2(perp[i].y, -perp[i].x);
-        float cap = i == 0 ? -HP_FOOTPRINT : (i == n ? HP_FOOTPRINT : 0.0);   // ends widened too
+        float cap = i == 0 ? -reach : (i == n ? reach : 0.0);   // ends lengthened too
 
         // the front of the hair's cylinder: depth biased toward the eye
         vec3 toward_eye = hp_eye - P;

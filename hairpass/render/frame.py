@@ -86,7 +86,10 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
 
             texture.use(HAIR_UNIT)
             rib.set_view(view, HAIR_UNIT)
+            if len(tiles) > 1 or len(hairs) > settings.chunk:
+                rib.cull_with(ribbons.screen_bounds(hairs, view, settings.min_width))
             set_uniform(res.program, "hp_hairs", HAIR_UNIT)
+            set_uniform(res.program, "hp_min_transmittance", float(settings.min_transmittance))
             shadows.bind(res.program, set_shading(res.program, scene, shading, maps, HAIR_UNIT + 1))
             fbo.use()
             fbo.viewport = (0, 0, W, H)

@@ -46,14 +46,21 @@ def plan_tiles(W: int, H: int, max_pixels: int, max_side: int = 0) -> list[tuple
     return [(x, y, min(tw, W - x), min(th, H - y)) for y in range(0, H, th) for x in range(0, W, tw)]
 
 
-def split(tile):
-    """Four (or two) smaller tiles covering ``tile``."""
+def split(tile, pieces: int = 4):
+    """At least ``pieces`` (>= 2) smaller tiles covering ``tile``, in a grid as square as it allows;
+    None for a single pixel."""
     x, y, w, h = tile
     if w == 1 and h == 1:
         return None
-    ws = [(x, w)] if w == 1 else [(x, w // 2), (x + w // 2, w - w // 2)]
-    hs = [(y, h)] if h == 1 else [(y, h // 2), (y + h // 2, h - h // 2)]
-    return [(a, b, c, d) for b, d in hs for a, c in ws]
+    pieces = max(2, pieces)
+    gx = max(1, min(w, int(round(np.sqrt(pieces * w / h)))))
+    gy = max(1, min(h, -(-pieces // gx)))
+    if gx * gy < 2:
+        gx, gy = (2, 1) if w > 1 else (1, 2)
+    xs = np.linspace(x, x + w, gx + 1).round().astype(int)
+    ys = np.linspace(y, y + h, gy + 1).round().astype(int)
+    return [(int(xs[i]), int(ys[j]), int(xs[i + 1] - xs[i]), int(ys[j + 1] - ys[j]))
+            for j in range(gy) for i in range(gx) if xs[i + 1] > xs[i] and ys[j + 1] > ys[j]]
 
 
 class FragmentLists:
@@ -127,7 +134,8 @@ def render_tiles(ctx, fbo, ribbons, lists: FragmentLists, resolve: ResolvePass, 
         ctx.memory_barrier()
         n = lists.count()
         if n > lists.capacity:
-            parts = split(tile)
+            # pieces enough for the count seen (the counter counts past the pool), with a margin
+            parts = split(tile, int(np.ceil(1.3 * n / lists.capacity)))
             if parts is None:
                 raise RenderError(f"one pixel has {n} hair fragments, more than the pool's {lists.capacity}; "
                                   f"raise [render] pool_mb")

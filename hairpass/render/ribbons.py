@@ -70,6 +70,29 @@ class HairTexture:
         self.texture.release()
 
 
+def screen_bounds(hairs: Hairs, view, min_width: float, chunk: int = 262144) -> np.ndarray:
+    """(H, 4) float32 x0, y0, x1, y1 GL pixels (y up) that bound each hair's ribbon (the control
+    points' hull, padded by the widest drawn width and the pixel filter); empty (x0 > x1) for hairs
+    the geometry shader culls (a control point behind the eye)."""
+    out = np.empty((len(hairs), 4), np.float32)
+    M = view.view_proj.astype(np.float64)
+    W, H = view.resolution
+    for lo in range(0, len(hairs), chunk):
+        P = hairs.P[lo:lo + chunk].astype(np.float64)
+        c = P @ M[:3, :3].T + M[:3, 3]
+        w = P @ M[3, :3] + M[3, 3]
+        ok = np.all(w > 1e-6, axis=1)
+        w = np.where(w > 1e-6, w, 1.0)
+        sx = (c[..., 0] / w * 0.5 + 0.5) * W
+        sy = (c[..., 1] / w * 0.5 + 0.5) * H
+        wmax = hairs.width[lo:lo + chunk].max(axis=1)[:, None]
+        pad = 0.5 * np.maximum(wmax * view.focal_px / w, min_width) + 1.0
+        b = np.stack([(sx - pad).min(1), (sy - pad).min(1), (sx + pad).max(1), (sy + pad).max(1)], axis=1)
+        b[~ok] = (1.0, 1.0, -1.0, -1.0)
+        out[lo:lo + chunk] = b
+    return out
+
+
 class RibbonPass:
     """The program that turns hairs into fragments appended to the per-pixel lists."""
 
@@ -82,6 +105,8 @@ class RibbonPass:
         self.program = glsl.program(ctx, vertex="render_ribbon.vert.glsl", geometry="render_ribbon.geom.glsl",
                                     fragment="render_ribbon.frag.glsl", defines=defines)
         self.vao = ctx.vertex_array(self.program, [])
+        self.bounds = None
+        self.index = None
 
     def set_view(self, view, hair_unit: int, min_width: float | None = None):
         p = self.program
@@ -93,6 +118,10 @@ class RibbonPass:
         set_uniform(p, "hp_depth_bias", float(self.settings.depth_bias))
         set_uniform(p, "hp_hairs", hair_unit)
 
+    def cull_with(self, bounds: np.ndarray):
+        """Draw only the hairs whose :func:`screen_bounds` meet the tile (an index buffer per tile)."""
+        self.bounds = bounds
+
     def draw(self, n_hairs: int, tile, resolution, capacity: int, chunk: int):
         """Draw every hair, ``chunk`` per call, into the lists of ``tile`` (x, y, w, h, GL pixels)."""
         x, y, w, h = tile
@@ -101,8 +130,23 @@ class RibbonPass:
         set_uniform(p, "hp_tile", (x, y, w, h))
         set_uniform(p, "hp_tile_ndc", (2.0 * x / W - 1, 2.0 * y / H - 1, 2.0 * (x + w) / W - 1, 2.0 * (y + h) / H - 1))
         set_uniform(p, "hp_capacity", int(capacity))
-        for lo in range(0, n_hairs, chunk):
-            self.vao.render(moderngl.POINTS, vertices=min(chunk, n_hairs - lo), first=lo)
+        if self.bounds is None:
+            for lo in range(0, n_hairs, chunk):
+                self.vao.render(moderngl.POINTS, vertices=min(chunk, n_hairs - lo), first=lo)
+            return
+        b = self.bounds
+        ids = np.nonzero((b[:, 0] < x + w) & (b[:, 2] > x) & (b[:, 1] < y + h) & (b[:, 3] > y))[0]
+        if not len(ids):
+            return
+        # gl_VertexID of an indexed draw is the index itself: the hair's place in the texture
+        ibo = self.ctx.buffer(ids.astype(np.uint32).tobytes())
+        vao = self.ctx.vertex_array(self.program, [], index_buffer=ibo, index_element_size=4)
+        try:
+            for lo in range(0, len(ids), chunk):
+                vao.render(moderngl.POINTS, vertices=min(chunk, len(ids) - lo), first=lo)
+        finally:
+            vao.release()
+            ibo.release()
 
     def release(self):
         self.vao.release()

@@ -9,6 +9,7 @@
 | ``tile`` | int | 0 | largest tile side, pixels (0: as large as the pool and output buffers allow) |
 | ``chunk`` | int | 262144 | hairs uploaded and drawn per chunk |
 | ``batch`` | int | 16 | fragments one resolve pass sorts per pixel; deeper lists take more passes (never dropped) |
+| ``min_transmittance`` | float | 0.001 | the resolve stops blending a pixel once less light than this gets through its nearer hair (what it skips adds less than this to any pass); 0: blend every fragment |
 | ``depth_bias`` | float | 0.5 | hair depth moved toward the eye by this many hair widths before the skin holdout test (the front of the hair's cylinder: roots on the skin are not hidden by it) |
 | ``layers`` | list | ["tangent", "position", "normal", "v"] | extra layers written beside the contract's passes |
 | ``compression`` | str | "zip" | EXR compression, lossless: zip, zips, piz, rle, none |
@@ -30,6 +31,7 @@ SCHEMA: dict[str, tuple] = {
     "tile": ("int", 0, "largest tile side in pixels (0: as large as memory allows)"),
     "chunk": ("int", 262144, "hairs uploaded and drawn per chunk"),
     "batch": ("int", 16, "fragments sorted per resolve pass per pixel (deeper lists: more passes)"),
+    "min_transmittance": ("float", 1e-3, "stop blending a pixel below this transmittance (0: never)"),
     "depth_bias": ("float", 0.5, "hair depth moved toward the eye by this many widths for the skin holdout"),
     "layers": ("strlist", list(EXTRA_LAYERS), "extra layers: tangent, position, normal, v"),
     "compression": ("str", "zip", "EXR compression (lossless): zip, zips, piz, rle, none"),
@@ -45,6 +47,7 @@ class RenderSettings:
     tile: int = 0
     chunk: int = 262144
     batch: int = 16
+    min_transmittance: float = 1e-3
     depth_bias: float = 0.5
     layers: tuple = EXTRA_LAYERS
     compression: str = "zip"
@@ -71,6 +74,7 @@ class RenderSettings:
         need(t["tile"] >= 0, "tile", "must be >= 0 (0: automatic)")
         need(t["chunk"] >= 1, "chunk", "must be >= 1")
         need(1 <= t["batch"] <= 64, "batch", "must be between 1 and 64")
+        need(0 <= t["min_transmittance"] < 1, "min_transmittance", "must be in [0, 1)")
         need(t["depth_bias"] >= 0, "depth_bias", "must be >= 0")
         bad = [x for x in t["layers"] if x not in EXTRA_LAYERS]
         need(not bad, "layers", f"unknown layer(s) {bad}; choose from {list(EXTRA_LAYERS)}")
