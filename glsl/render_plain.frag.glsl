@@ -6,14 +6,7 @@
 #include "hair_shading.glsl"
 #include "shadow_lookup.glsl"
 
-flat in uint g_hair;
-in float g_v;
-noperspective in float g_across;
-noperspective in vec2 g_along;
-noperspective in vec2 g_perp;
-noperspective in float g_half;
-noperspective in float g_alpha;
-in float g_dist;
+#include "render_ribbon_in.glsl"
 
 out vec4 out_beauty;
 

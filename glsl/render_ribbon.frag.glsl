@@ -22,14 +22,7 @@ layout(std430, binding = 2) buffer HpCounter { uint hp_count; };
 uniform ivec4 hp_tile;        // x0, y0, width, height of the tile (GL pixel coordinates)
 uniform uint hp_capacity;     // nodes in the pool
 
-flat in uint g_hair;
-in float g_v;
-noperspective in float g_across;
-noperspective in vec2 g_along;
-noperspective in vec2 g_perp;
-noperspective in float g_half;
-noperspective in float g_alpha;
-in float g_dist;
+#include "render_ribbon_in.glsl"
 
 // The CDF at x of the unit pixel square projected on a unit direction with |components| p <= q.
 float hp_square_cdf(float x, float p, float q) {
