@@ -88,3 +88,15 @@ def test_png_preview_with_straight_alpha(tmp_path):
     px = iio.imread(tmp_path / "a.png")
     srgb = 1.055 * 0.5 ** (1 / 2.4) - 0.055
     assert px.shape == (1, 1, 4) and px[0, 0, 3] == 128 and px[0, 0, 0] == round(srgb * 255)
+
+
+def test_write_keeps_the_inputs_camera_matrices(tmp_path):
+    m = np.arange(16, dtype=np.float32).reshape(4, 4)
+    exr.write(tmp_path / "a.exr", {"": np.zeros((2, 3, 4), np.float32)}, {"worldToCamera": m, "frame": 3})
+    g = Graph()
+    g.add("Read", "r", file=str(tmp_path / "a.exr"))
+    g.add("Write", "w", {"in": "r"}, file=str(tmp_path / "b.exr"))
+    g.evaluate("w")
+    meta = exr.read(tmp_path / "b.exr").meta
+    np.testing.assert_array_equal(np.asarray(meta["worldToCamera"]), exr.read(tmp_path / "a.exr").meta["worldToCamera"])
+    assert meta["frame"] == 3 and meta["software"] == "hairpass comp"

@@ -133,7 +133,8 @@ def write(p: Planes, path, values: dict | None = None, where: str = ""):
     if missing:
         raise GraphError(f"{where}no layer {', '.join(repr(m) for m in missing)} to write "
                          f"(there are: {', '.join(repr(k) for k in p.layers)})")
-    meta = {k: val for k, val in p.meta.items() if isinstance(val, (str, int, float))}
+    meta = {k: val for k, val in p.meta.items()  # the input's attributes (camera matrices, frame, ...)
+            if isinstance(val, (str, int, float)) or (isinstance(val, np.ndarray) and val.shape == (4, 4))}
     meta["software"] = "hairpass comp"
     exr.write(path, {n: p.layer(n) for n in names}, meta, compression=v["compression"], half=v["half"])
 
