@@ -2,7 +2,9 @@
 (ASCII, binary vs numpy's savetxt-style %g formatting), and peak memory of 3 M hairs to RIB (subprocess).
 
 Aims (issue 4, 2 cores): 300k hairs ≤ 60 ms and ≥ 5 M hairs/s; ASCII RIB ≤ 1 s; binary ≤ 0.2 s;
-peak memory flat in the hair count and < 1 GB for 3 M hairs.
+peak memory flat in the hair count and < 1 GB for 3 M hairs. The parameter-space mode (§5.4, groom.grow
+per hair, numpy on both backends) against the control-point mode on the same groomed sphere
+(``python bench/bench_interpolate.py params`` runs that figure alone).
 """
 
 from __future__ import annotations
@@ -49,7 +51,41 @@ def peak_child(n_hairs: int) -> float:
     return int(n), int(kb) / 1024
 
 
+def groomed(n_hairs: int, level: int = 4):
+    """A sphere groomed by hairpass.groom with the parameters saved (the parameter-space mode's input)."""
+    from hairpass.groom import groom
+    from hairpass.interpolate import synthetic
+    from hairpass.model import Mesh
+    from hairpass.obj import vertex_normals
+
+    V, F = synthetic.icosphere(level)
+    V = V.astype(np.float32)
+    skin = Mesh(P=V, N=vertex_normals(V, F), triangles=F, uv=np.zeros((len(F), 3, 2), np.float32)).validate()
+    return groom(skin, {"groom": {"density": n_hairs / (4 * np.pi * 0.99), "save_params": True},
+                        "guard": {"density": 0.0}})
+
+
+def bench_params():
+    from hairpass.interpolate import InterpolateOptions, interpolate
+
+    ch = groomed(HAIRS)
+    cv_opt = InterpolateOptions(block=1 << 30)
+    pm_opt = InterpolateOptions(params=True, block=1 << 30)
+    ref_opt = InterpolateOptions(params=True, block=1 << 30, backend="numpy")
+    interpolate(ch, cv_opt), interpolate(ch, pm_opt)  # compile once
+    t_cv, h = best(lambda: interpolate(ch, cv_opt), 5)
+    t_pm, _ = best(lambda: interpolate(ch, pm_opt), 3)
+    t_ref, _ = best(lambda: interpolate(ch, ref_opt), 1)
+    n = len(h)
+    print(f"parameter-space mode, {n} hairs grown: Dr.Jit grow {t_pm:.2f} s ({n / t_pm / 1e6:.2f} M hairs/s), "
+          f"numpy reference (groom.grow) {t_ref:.2f} s ({t_ref / t_pm:.1f}x); "
+          f"{t_pm / t_cv:.0f}x the control-point mode's {t_cv * 1e3:.0f} ms")
+
+
 def main():
+    if sys.argv[1:] == ["params"]:
+        bench_params()
+        return
     from hairpass import rib
     from hairpass.interpolate import InterpolateOptions, interpolate
 
@@ -76,6 +112,7 @@ def main():
     for count in (300_000, 3_000_000):
         n_written, mb = peak_child(count)
         print(f"peak RSS, {n_written} hairs interpolated and streamed to binary RIB: {mb:.0f} MB")
+    bench_params()
     print("(machine shared with other engineers' jobs: timings are noisy)")
 
 

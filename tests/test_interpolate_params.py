@@ -154,9 +154,15 @@ def test_randomness_makes_each_hair_its_own_at_a_control_root():
 def test_deterministic_backends_blocks_and_files(combed, tmp_path):
     ch = groom(bumpy(), {"groom": {"save_params": True, "density": 3000.0}, "guard": {"density": 0.0}})
     a = interpolate(ch, PARAMS)
-    for o in (PARAMS, dataclasses.replace(PARAMS, backend="numpy"), dataclasses.replace(PARAMS, block=97)):
+    for o in (PARAMS, dataclasses.replace(PARAMS, block=97)):
         b = interpolate(ch, o)
         assert np.array_equal(a.P, b.P) and np.array_equal(a.rand, b.rand)
+    ref = dataclasses.replace(PARAMS, backend="numpy")   # the groom's own grow
+    c = interpolate(ch, ref)
+    assert np.array_equal(c.P, interpolate(ch, dataclasses.replace(ref, block=97)).P)
+    L = np.linalg.norm(c.P[:, 3] - c.P[:, 0], axis=1)
+    assert np.abs(a.P - c.P).max(axis=(1, 2)).max() < 2e-6 * L.max()
+    assert np.array_equal(a.P[:, 0], c.P[:, 0]) and np.array_equal(a.rand, c.rand)
     for name in ("ch.xml", "ch.hpc"):  # the groom parameters survive both control-file forms
         controlfile.write(tmp_path / name, ch)
         assert np.array_equal(interpolate(controlfile.read(tmp_path / name), PARAMS).P, a.P), name
@@ -191,6 +197,19 @@ def test_missing_parameters_bound_and_guard(combed):
     assert np.array_equal(h.P[-len(ch.guard):], ch.guard.P)
     b = params.bound(ch)
     assert np.all(h.P >= b[0]) and np.all(h.P <= b[1])
+
+
+def test_grow_jit_is_the_groom_grow_over_its_whole_range():
+    rng = np.random.default_rng(5)
+    n = 4000
+    L = rng.uniform(0.01, 0.2, n)
+    args = (L, rng.uniform(-2, 2, n), rng.uniform(0, 20, n), rng.uniform(-4, 4, n), rng.uniform(0, 20, n),
+            rng.uniform(-360, 360, n))
+    d, bd = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    bd[:50] = 2 * d[:50]                   # bend along the growth: the fallback perpendicular
+    bd[50:100] = 0
+    err = np.abs(params.grow_jit(*args, d, bd) - grow(*args, direction=d, bend_direction=bd)).max(axis=(1, 2)) / L
+    assert err.max() < 2e-5 and np.median(err) < 1e-6
 
 
 def test_cli_params(combed, tmp_path):

@@ -96,6 +96,62 @@ def main():
                           colour=(0.35, 0.22, 0.12)))
     row(imgs).save(OUT / "gerrycurl_lod.png")
 
+    params_picture()
+
+
+def _strip(columns=9, depth=0.06):
+    """A thin strip of skin along x (normal +y): seen from the front it is the thesis' 1-D line."""
+    from hairpass.model import Mesh
+    from hairpass.obj import vertex_normals
+
+    x = np.linspace(0, 1, columns)
+    P = np.concatenate([np.stack([x, 0 * x, 0 * x], 1), np.stack([x, 0 * x, 0 * x + depth], 1)]).astype(np.float32)
+    tris = []
+    for i in range(columns - 1):
+        a, b, c, d = i, i + 1, columns + i + 1, columns + i
+        tris += [(a, d, c), (a, c, b)]
+    tri = np.asarray(tris, np.int32)
+    return Mesh(P=P, N=vertex_normals(P, tri), triangles=tri, uv=P[:, [0, 2]][tri].astype(np.float32)).validate()
+
+
+def params_picture():
+    """Fig. 5.2: control-point vs parameter-space interpolation, after one control hair's random bend."""
+    from dataclasses import replace
+
+    from hairpass.groom import grow
+    from hairpass.groom import groom as make_groom
+
+    front = np.array([[1.0, 0, 0], [0, 1.0, 0]])
+    g = {"density": 3000.0, "save_params": True, "length": 0.3, "length_random": 0.0, "bend": 1.0,
+         "bend_random": 1.0, "bend_rolloff": 0.0, "orientation_random": 0.0, "comb_strength": 0.0,
+         "comb_normals": False, "comb_direction": [1.0, 0.0, 0.0]}
+    groomed = make_groom(_strip(), {"groom": g, "guard": {"density": 0.0}})
+    # Fig. 5.2: the control hairs' own draws gave the middle column its full bend, the others none
+    x = groomed.cvs[:, 0, 0]
+    bend = np.where(np.abs(x - 0.5) < 1e-6, 1.0, 0.0)
+    p = groomed.params
+    local = grow(p["length"], bend, p["bend_rolloff"], p["twist"], p["twist_rolloff"], p["orientation"],
+                 direction=p["direction"], bend_direction=p["bend_direction"])
+    cvs = (groomed.cvs[:, :1] + np.einsum("nkj,nji->nki", local, p["frame"].reshape(-1, 3, 3))).astype(np.float32)
+    fig52 = replace(groomed, cvs=cvs, params={**p, "bend": bend.astype(np.float32)})
+    rows = []
+    for ch, what in ((fig52, "one control hair bent by its draw"), (groomed, "every control hair its own draw")):
+        top = ch.cvs[:, 0, 2] < 0.03   # one row of control hairs (the other is behind it)
+        imgs = []
+        for on, mode in ((False, "control points (thesis)"), (True, "parameter space (each hair its own draw)")):
+            h = interpolate(ch, InterpolateOptions(params=on))
+            im = panel(h, f"{what}: {mode}", front, size=420, scale=330, centre=np.array([0.55, 0.15]),
+                       controls=ch.cvs[top], colour=(0.3, 0.22, 0.15))
+            strip = Image.new("RGB", (420, 164), (250, 250, 247))   # crop to the hairs and the title
+            strip.paste(im.crop((0, 140, 420, 280)), (0, 0))
+            strip.paste(im.crop((0, 420, 420, 444)), (0, 140))
+            imgs.append(strip)
+        rows.append(row(imgs))
+    out = Image.new("RGB", (rows[0].width, sum(r.height for r in rows) + 8), (255, 255, 255))
+    out.paste(rows[0], (0, 0))
+    out.paste(rows[1], (0, rows[0].height + 8))
+    out.save(OUT / "gerrycurl_params.png")
+
 
 if __name__ == "__main__":
     main()

@@ -123,12 +123,12 @@ def iter_interpolate(ch: ControlHairs, options: InterpolateOptions | None = None
     clump_steps = modes.clump_n(ch.rest_area, o.clump_size) if o.clump > 0 else None
     grow = None
     if o.params:
-        # §5.4: grow each hair from the interpolated groom parameters and its own draws (numpy, both backends)
+        # §5.4: grow each hair from the interpolated groom parameters and its own draws
         tb = params_mode.table(ch)
 
         def grow(P, tri, k, bary, corners):
             r = params_mode.draws(pk.fid[tri], o.seed, k)
-            return params_mode.grow_hairs(tb, P[:, 0, :], corners, bary, r)
+            return params_mode.grow_hairs(tb, P[:, 0, :], corners, bary, r, backend=o.backend)
     need_bary = bool(o.smooth_roots) or o.clump > 0 or grow is not None
     if o.backend == "jit":
         from . import kernel

@@ -28,8 +28,11 @@ clumping and level of detail apply after growing). ``grow`` is rotation-equivari
 tangent is arbitrary: ``(e₁, e₂)`` is Duff et al. 2017's orthonormal basis of n. With zero randomness a
 hair at a control hair's root (w = 1) is that control hair (tests: within 1e-5 of its length).
 
-Both backends call this numpy code (``grow`` is numpy); its inputs (barycentrics, draws) are the same
-bits on both, so the hairs are too.
+The interpolation of the parameters is numpy on both backends (its inputs, barycentrics and draws,
+are the same bits on both). The growing is the groom's numpy ``grow`` on the "numpy" backend (the
+reference) and :func:`grow_jit`, the same function as one Dr.Jit kernel in float32, on "jit": the two
+agree to 2e-5 of a hair's length over the groom's whole parameter range (1e-6 for ordinary fur), not
+bit for bit.
 """
 
 from __future__ import annotations
@@ -137,8 +140,8 @@ def hair_params(tb: ParamTable, corners: np.ndarray, bary: np.ndarray, r) -> dic
     """Per hair (H,): the grow arguments. corners (H, 3) point indices, bary (H, 3), r the 4 draws."""
     w = bary.astype(np.float64)
 
-    def lerp(a):
-        return np.einsum("hk,hk...->h...", w, a[corners])
+    def lerp(a):  # Σ wᵢ aᵢ, written out (numpy's einsum is several times slower here)
+        return (w[:, 0:1] * a[corners[:, 0]] + w[:, 1:2] * a[corners[:, 1]]) + w[:, 2:3] * a[corners[:, 2]]
 
     v = dict(zip(SCALARS, lerp(tb.scalar).T))
     r = [np.asarray(x, np.float64) for x in r]
@@ -151,21 +154,104 @@ def hair_params(tb: ParamTable, corners: np.ndarray, bary: np.ndarray, r) -> dic
             "normal": _unit(lerp(tb.normal)), "direction": lerp(tb.direction), "bend_direction": lerp(tb.bend_axis)}
 
 
-def grow_hairs(tb: ParamTable, root: np.ndarray, corners: np.ndarray, bary: np.ndarray, r) -> np.ndarray:
-    """(H, 4, 3) float32 hairs grown at ``root`` (H, 3) from the interpolated parameters and draws r."""
-    from ..groom import grow
+def grow_jit(length, bend, bend_rolloff, twist, twist_rolloff, orientation, direction, bend_direction):
+    """:func:`hairpass.groom.grow` as one Dr.Jit kernel (float32): the same 33 samples, trapezoid sums
+    and least-squares fit, with the linear steps (fit, length, orientation) applied once to the CVs.
+    Agrees with grow to float32 rounding (2e-5 of the length at worst, see the tests), not bit for bit."""
+    from ..groom import deform
+    from ..jit import drjit
 
+    dr = drjit()
+    from drjit.llvm import Float
+
+    H = len(np.atleast_1d(length))
+    keep: list = []
+
+    def f(a):
+        # full size (a size-1 input would make another kernel) and 64-byte aligned: Dr.Jit maps numpy
+        # memory and writes the alignment into the kernel, so a differently aligned input recompiles it
+        buf = np.empty(H + 16, np.float32)
+        off = (-buf.ctypes.data % 64) // 4
+        buf[off:off + H] = np.broadcast_to(np.asarray(a, np.float32), (H,))
+        keep.append(buf)                  # mapped, not copied: alive until the kernel has run
+        return Float(buf[off:off + H])
+
+    L, b, rb, tw, rt, o = (f(a) for a in (length, bend, bend_rolloff, twist, twist_rolloff, orientation))
+    z = [f(direction[:, i]) for i in range(3)]
+    x = [f(bend_direction[:, i]) for i in range(3)]
+
+    def dot(u, v):
+        return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+    def unit(u):
+        n = dr.maximum(dr.sqrt(dot(u, u)), 1e-20)
+        return [c / n for c in u]
+
+    z = unit(z)
+    d = dot(x, z)
+    size = dr.sqrt(dot(x, x))
+    x = [x[i] - d * z[i] for i in range(3)]
+    # bend along the growth: grow's choice of perpendicular (its 1e-9 in float64 ~ float32's rounding)
+    bad = dr.sqrt(dot(x, x)) < 1e-9 + 1e-6 * size
+    far = dr.abs(z[0]) < 0.9
+    zero, one = dr.zeros(Float, H), dr.full(Float, 1.0, H)
+    alt = [dr.select(far, one, zero), dr.select(far, zero, one), zero]
+    da = dot(alt, z)
+    x = unit([dr.select(bad, alt[i] - da * z[i], x[i]) for i in range(3)])
+    y = [z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]]
+
+    S, FIT, B3 = deform._S, deform._FIT, deform._B[:, 3]
+    ds = float(S[1] - S[0])
+    eb, et = 1.0 + rb, 1.0 + rt
+    a = c = sa_prev = zero
+    ca_prev = one
+    acc = [[zero] * 3 for _ in range(2)]                         # Σ FIT[k, m] · (a cos ψ, a sin ψ, c)_m
+    for m in range(1, len(S)):                                   # sample 0 is the root, (0, 0, 0)
+        lg = float(np.log2(1.0 - S[m])) if S[m] < 1 else None
+        wb = 1.0 - dr.exp2(eb * lg) if lg is not None else one
+        wt = 1.0 - dr.exp2(et * lg) if lg is not None else one
+        sa, ca = dr.sincos(b * (np.pi / 2) * wb)
+        a = a + 0.5 * (sa + sa_prev) * ds
+        c = c + 0.5 * (ca + ca_prev) * ds
+        sa_prev, ca_prev = sa, ca
+        sp, cp = dr.sincos(2 * np.pi * tw * wt)
+        canon = (a * cp, a * sp, c)
+        for k in range(2):
+            for j in range(3):
+                acc[k][j] = acc[k][j] + float(FIT[k, m]) * canon[j]
+    tip = canon                                                   # the last sample: the tip
+    fb = [float(FIT[k] @ B3) for k in range(2)]                   # the tip's share of the fit, pinned out
+    canon_cvs = [[acc[k][j] - fb[k] * tip[j] for j in range(3)] for k in range(2)] + [list(tip)]
+    so, co = dr.sincos(o * (np.pi / 180))
+    out = []
+    for cv in canon_cvs:
+        p = [L * (cv[0] * x[i] + cv[1] * y[i] + cv[2] * z[i]) for i in range(3)]
+        out += [co * p[0] - so * p[1], so * p[0] + co * p[1], p[2]]
+    dr.eval(*out)
+    res = np.zeros((H, 4, 3), np.float32)
+    res[:, 1:, :] = np.stack([np.asarray(v) for v in out], axis=1).reshape(H, 3, 3)
+    return res
+
+
+def grow_hairs(tb: ParamTable, root: np.ndarray, corners: np.ndarray, bary: np.ndarray, r,
+               backend: str = "numpy") -> np.ndarray:
+    """(H, 4, 3) float32 hairs grown at ``root`` (H, 3) from the interpolated parameters and draws r;
+    ``backend`` "numpy" grows with the groom's own grow, "jit" with :func:`grow_jit`."""
+    from ..groom import grow as grow_numpy
+
+    grow = grow_jit if backend == "jit" else grow_numpy
     H = len(root)
     out = np.empty((H, 4, 3), np.float32)
     r = [np.asarray(x) for x in r]
-    for lo in range(0, H, CHUNK):
-        sl = slice(lo, min(lo + CHUNK, H))
+    chunk = CHUNK if backend != "jit" else 8 * CHUNK
+    for lo in range(0, H, chunk):
+        sl = slice(lo, min(lo + chunk, H))
         q = hair_params(tb, corners[sl], bary[sl], [x[sl] for x in r])
-        F = onb(q["normal"])
+        F = onb(q["normal"])                                      # rows e₁, e₂, n
         local = grow(q["length"], q["bend"], q["bend_rolloff"], q["twist"], q["twist_rolloff"],
-                     q["orientation"], direction=np.einsum("hij,hj->hi", F, q["direction"]),
-                     bend_direction=np.einsum("hij,hj->hi", F, q["bend_direction"]))
-        out[sl] = root[sl, None, :].astype(np.float64) + np.einsum("hkj,hji->hki", local.astype(np.float64), F)
+                     q["orientation"], direction=(F @ q["direction"][:, :, None])[:, :, 0],
+                     bend_direction=(F @ q["bend_direction"][:, :, None])[:, :, 0])
+        out[sl] = root[sl, None, :].astype(np.float64) + local.astype(np.float64) @ F
     return out
 
 
