@@ -127,6 +127,7 @@ def main():
     ap.add_argument("--frames", type=int, default=2, help="timed frames (the first also compiles shaders)")
     ap.add_argument("--crop", type=int, default=96, help="side of the error crop, pixels")
     ap.add_argument("--no-reference", action="store_true", help="skip the supersampled reference")
+    ap.add_argument("--no-baseline", action="store_true", help="skip the plain MSAA baseline (e.g. 3 M hairs)")
     a = ap.parse_args()
 
     ctx = gl.create_context()
@@ -142,14 +143,17 @@ def main():
         t = time.perf_counter()
         img = render_frame(scene, ctx=ctx, hairs=hairs, skin=None, stats=stats)
         ours_t.append(time.perf_counter() - t)
-        base, dt, how = plain_msaa(ctx, scene, hairs)
-        plain_t.append(dt)
-    ours, plain = min(ours_t), min(plain_t)
+        if not a.no_baseline:
+            base, dt, how = plain_msaa(ctx, scene, hairs)
+            plain_t.append(dt)
+    ours = min(ours_t)
     print(f"hairpass (fragment lists, exact coverage): {ours:.3f} s/frame  (all frames: "
           f"{', '.join(f'{x:.3f}' for x in ours_t)}); {stats['fragments']:,} fragments, {stats['tiles']} tiles, "
           f"{stats['tiles_redone']} redone")
-    print(f"plain 8 samples ({how}), unsorted blending (baseline): {plain:.3f} s/frame  -> hairpass / baseline = "
-          f"{ours / plain:.2f}x")
+    if plain_t:
+        plain = min(plain_t)
+        print(f"plain 8 samples ({how}), unsorted blending (baseline): {plain:.3f} s/frame  -> hairpass / baseline"
+              f" = {ours / plain:.2f}x")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak memory (process RSS, includes llvmpipe's 'GPU' memory on a CPU): {peak:.0f} MiB")
 
@@ -162,7 +166,7 @@ def main():
         ref = hi.layers[""].reshape(h, 4, w, 4, 4).mean(axis=(1, 3))
         print(f"16x supersampled reference of the crop {crop} in {time.perf_counter() - t:.2f} s "
               f"(4 x 4 the pixels, min width 0.25 px, box-filtered)")
-        for name, im in (("hairpass", img.layers[""]), ("plain 8 samples", base)):
+        for name, im in (("hairpass", img.layers[""]),) + ((("plain 8 samples", base),) if plain_t else ()):
             rms, da = errors(im[y0:y0 + h, x0:x0 + w], ref)
             print(f"  {name:14s} beauty RMS error {rms:.5f}   total alpha error {100 * da:.2f} %")
         print(f"  (reference mean alpha {ref[..., 3].mean():.3f})")
