@@ -7,13 +7,16 @@ layout(early_fragment_tests) in;
 
 #include "shadow_coverage.glsl"
 
-struct HpFrag { uint next; float depth; uint alpha_mask; };   // alpha: high 16 bits, mask: low 16
+// a fragment is three words in three arrays (each array may reach the driver's storage-block limit)
 layout(std430, binding = 0) buffer HpSmHeads { uint hp_sm_heads[]; };
-layout(std430, binding = 1) writeonly buffer HpSmFrags { HpFrag hp_sm_frags[]; };
+layout(std430, binding = 1) writeonly buffer HpSmNext { uint hp_sm_next[]; };
 layout(std430, binding = 2) buffer HpSmCount { uint hp_sm_count; };
+layout(std430, binding = 3) writeonly buffer HpSmDepth { float hp_sm_depth[]; };
+layout(std430, binding = 4) writeonly buffer HpSmAlphaMask { uint hp_sm_alpha_mask[]; };   // alpha16 | mask16
 
 uniform uint hp_sm_capacity;
 uniform int hp_sm_ires;
+uniform int hp_sm_row0;   // the band of rows being drawn (scissored): heads are indexed from its start
 
 noperspective in float v_across;
 noperspective in float v_half;
@@ -28,8 +31,8 @@ void main() {
     uint idx = atomicAdd(hp_sm_count, 1u);
     if (idx >= hp_sm_capacity) return;
     ivec2 p = ivec2(gl_FragCoord.xy);
-    uint texel = uint(p.y * hp_sm_ires + p.x);
-    hp_sm_frags[idx].depth = v_depth;
-    hp_sm_frags[idx].alpha_mask = (a << 16) | mask;
-    hp_sm_frags[idx].next = atomicExchange(hp_sm_heads[texel], idx);
+    uint texel = uint((p.y - hp_sm_row0) * hp_sm_ires + p.x);
+    hp_sm_depth[idx] = v_depth;
+    hp_sm_alpha_mask[idx] = (a << 16) | mask;
+    hp_sm_next[idx] = atomicExchange(hp_sm_heads[texel], idx);
 }

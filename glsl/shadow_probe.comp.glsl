@@ -10,7 +10,7 @@ uniform int hp_probe_light;
 uniform uint hp_probe_n;
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
+    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;   // 2D grid: > 65535 groups
     if (i >= hp_probe_n) return;
     vec4 p = hp_probe_points[i];
     hp_probe_v[i] = hp_visibility(hp_probe_light, p.xyz, p.w > 0.5);

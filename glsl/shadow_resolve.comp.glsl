@@ -9,6 +9,12 @@
 // Sorting: a texel's list may be any length, so it is consumed in batches of the HP_SM_BATCH nearest
 // fragments not yet taken (a selection by (depth, index), exact for ties), never truncated.
 //
+// Output: a texel's nodes are kept in a local array of HP_SM_LOCAL and then given exactly that much of
+// the pool (atomicAdd). A texel with more is only counted (counts = (OVERFLOW, n)); the host runs this
+// shader again on those texels alone with hp_sm_second_pass = 1, when the exact count is known and the
+// nodes go straight into the pool. Past the pool's capacity nothing is written, and the host sees the
+// total and runs again with a larger pool: nothing is ever truncated.
+//
 // Compression (§4): V is replaced by a piecewise-linear V' with |V' - V| <= eps everywhere, built left
 // to right. A segment starts at an emitted vertex; each input vertex narrows the window of slopes that
 // keep the segment within eps of every vertex it spans (slopes <= 0: V' never increases); when the
@@ -19,12 +25,14 @@
 // eps of the quantised V. Node = depth24 << 8 | value8.
 layout(local_size_x = 64) in;
 
-struct HpFrag { uint next; float depth; uint alpha_mask; };
 layout(std430, binding = 0) readonly buffer HpSmHeads { uint hp_sm_heads[]; };
-layout(std430, binding = 1) readonly buffer HpSmFrags { HpFrag hp_sm_frags[]; };
+layout(std430, binding = 1) readonly buffer HpSmNext { uint hp_sm_next[]; };
 layout(std430, binding = 2) buffer HpSmAlloc { uint hp_sm_allocated; };
-layout(std430, binding = 3) writeonly buffer HpSmScratch { uint hp_sm_scratch[]; };
-layout(std430, binding = 4) writeonly buffer HpSmCounts { uvec2 hp_sm_counts[]; };  // scratch offset, nodes
+layout(std430, binding = 3) readonly buffer HpSmDepth { float hp_sm_depth[]; };
+layout(std430, binding = 4) readonly buffer HpSmAlphaMask { uint hp_sm_alpha_mask[]; };
+layout(std430, binding = 5) writeonly buffer HpSmPool { uint hp_sm_pool[]; };
+layout(std430, binding = 6) buffer HpSmCounts { uvec2 hp_sm_counts[]; };   // pool offset, nodes
+layout(std430, binding = 7) readonly buffer HpSmRedo { uint hp_sm_redo[]; };  // second pass: its texels
 
 uniform sampler2D hp_sm_skin;   // skin depth (R32F), 1e30 where there is none
 uniform int hp_sm_has_skin;
@@ -34,8 +42,12 @@ uniform int hp_sm_rows;
 uniform float hp_sm_zmin;
 uniform float hp_sm_zscale;     // 1 / (zmax - zmin)
 uniform float hp_sm_eps;        // compression tolerance in V, already less the value quantum's half
+uniform uint hp_sm_capacity;    // nodes the pool holds
+uniform int hp_sm_second_pass;
+uniform uint hp_sm_n_redo;
 
 #define HP_SM_END 0xFFFFFFFFu
+#define HP_SM_OVERFLOW 0xFFFFFFFFu
 #define HP_SM_ZQ 16777215.0
 
 // the compressor's state: the open segment starts at (c_z, c_w), slopes [c_lo, c_hi] keep it within
@@ -43,10 +55,15 @@ uniform float hp_sm_eps;        // compression tolerance in V, already less the 
 float c_z, c_w, c_lo, c_hi, l_z;
 bool c_started;
 uint o_base, o_n;
+uint o_local[HP_SM_LOCAL];
 
 void emit(float z, float w) {
-    uint v = uint(clamp(w, 0.0, 1.0) * 255.0 + 0.5);
-    hp_sm_scratch[o_base + o_n] = (uint(z) << 8) | v;
+    uint node = (uint(z) << 8) | uint(clamp(w, 0.0, 1.0) * 255.0 + 0.5);
+    if (hp_sm_second_pass != 0) {
+        if (o_base + o_n < hp_sm_capacity) hp_sm_pool[o_base + o_n] = node;
+    } else if (o_n < uint(HP_SM_LOCAL)) {
+        o_local[o_n] = node;
+    }
     o_n += 1u;
 }
 
@@ -102,23 +119,24 @@ bool before(float za, uint ia, float zb, uint ib) {
 }
 
 void main() {
-    uint local = gl_GlobalInvocationID.x;
+    uint local = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;   // 2D grid: > 65535 groups
+    if (hp_sm_second_pass != 0) {
+        if (local >= hp_sm_n_redo) return;
+        local = hp_sm_redo[local];
+    }
     if (local >= uint(hp_sm_rows * hp_sm_ires)) return;
     uint texel = uint(hp_sm_row0 * hp_sm_ires) + local;
     ivec2 p = ivec2(int(texel) % hp_sm_ires, int(texel) / hp_sm_ires);
     float z_skin = hp_sm_has_skin != 0 ? texelFetch(hp_sm_skin, p, 0).r : 1e30;
     bool skin = z_skin < 1e29;
 
-    uint head = hp_sm_heads[texel];
-    uint n = 0u;
-    for (uint q = head; q != HP_SM_END; q = hp_sm_frags[q].next) {
-        if (!skin || hp_sm_frags[q].depth < z_skin) n += 1u;
-    }
-    if (n == 0u && !skin) {
+    uint head = hp_sm_heads[local];   // the band's own heads
+    if (head == HP_SM_END && !skin) {
         hp_sm_counts[local] = uvec2(0u, 0u);
         return;
     }
-    o_base = atomicAdd(hp_sm_allocated, 2u * n + 3u);   // the most nodes the compressor can emit
+    // second pass: the first counted this texel's nodes exactly
+    o_base = hp_sm_second_pass != 0 ? atomicAdd(hp_sm_allocated, hp_sm_counts[local].y) : 0u;
     o_n = 0u;
     c_started = false;
 
@@ -132,8 +150,8 @@ void main() {
     uint bi[HP_SM_BATCH];
     while (V > 0.0) {
         int bn = 0;
-        for (uint q = head; q != HP_SM_END; q = hp_sm_frags[q].next) {
-            float z = hp_sm_frags[q].depth;
+        for (uint q = head; q != HP_SM_END; q = hp_sm_next[q]) {
+            float z = hp_sm_depth[q];
             if (skin && z >= z_skin) continue;
             if (!first && !before(last_z, last_i, z, q)) continue;
             if (bn == HP_SM_BATCH && !before(z, q, bz[bn - 1], bi[bn - 1])) continue;
@@ -149,7 +167,7 @@ void main() {
         }
         if (bn == 0) break;
         for (int k = 0; k < bn && V > 0.0; ++k) {
-            uint am = hp_sm_frags[bi[k]].alpha_mask;
+            uint am = hp_sm_alpha_mask[bi[k]];
             float keep = 1.0 - float(am >> 16) / 65535.0;
             float sum = 0.0;
             for (int s = 0; s < 16; ++s) {
@@ -175,5 +193,15 @@ void main() {
         feed(zq, 0.0);
     }
     finish();
-    hp_sm_counts[local] = uvec2(o_base, o_n);
+    if (hp_sm_second_pass != 0) {
+        hp_sm_counts[local] = uvec2(o_base, o_n);
+    } else if (o_n > uint(HP_SM_LOCAL)) {
+        hp_sm_counts[local] = uvec2(HP_SM_OVERFLOW, o_n);
+    } else {
+        o_base = atomicAdd(hp_sm_allocated, o_n);
+        for (uint k = 0u; k < o_n; ++k) {
+            if (o_base + k < hp_sm_capacity) hp_sm_pool[o_base + k] = o_local[k];
+        }
+        hp_sm_counts[local] = uvec2(o_base, o_n);
+    }
 }

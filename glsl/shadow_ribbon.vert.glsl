@@ -6,9 +6,9 @@
 // in texel space perpendicular to the projected tangent (a ribbon facing the light projects to its full
 // width), so its width in texels is exact.
 //
-// Sub-texel coverage: the quad is widened by hp_sm_dilate texels each side (0.71, half a texel's
-// diagonal, for the deep and opacity passes: every texel the true ribbon touches gets a fragment) and the
-// fragment shader tests its 16 samples against the true half-width (shadow_coverage.glsl).
+// Sub-texel coverage: the quad is widened each side by hp_sm_dilate (|n.x| + |n.y|) texels (0.375 for the
+// deep and opacity passes: every texel with one of its 16 samples inside the true ribbon gets a fragment)
+// and the fragment shader tests its samples against the true half-width (shadow_coverage.glsl).
 // Thin hair: narrower than hp_sm_min_width texels it is drawn that wide with its opacity scaled by
 // width / min_width, which keeps its coverage (the expected light it stops) and avoids sample aliasing.
 #include "shadow_frame.glsl"
@@ -61,7 +61,9 @@ void main() {
     float texel = hp_sm_texel.x + hp_sm_texel.y * c.z;
     float w = mix(in_width.x, in_width.y, t) / texel;
     float drawn = max(w, hp_sm_min_width);
-    float extent = 0.5 * drawn + hp_sm_dilate;
+    // dilation: the outermost samples are 0.375 texel from the centre along each axis, so a texel
+    // with a sample inside the ribbon has its centre within 0.375 (|n.x| + |n.y|) of the ribbon's edge
+    float extent = 0.5 * drawn + hp_sm_dilate * (abs(n.x) + abs(n.y));
     v_across = side * extent;
     v_half = 0.5 * drawn;
     v_normal = n;

@@ -142,7 +142,7 @@ def test_pool_grows_and_bands_never_truncate(gl, built, monkeypatch):
     deep._last_count.clear()
     ref = shadow.build_light(gl, light, hairs, skin, shadow.light_options(s, 0))
     # a pool far too small for even one row: grown to the count, then split into bands of rows
-    monkeypatch.setattr(deep, "MAX_FRAGMENT_BYTES", deep.FRAGMENT_BYTES * (ref.stats["fragments"] // 5))
+    monkeypatch.setattr(deep, "MAX_FRAGMENT_BYTES", 4 * (ref.stats["fragments"] // 5))
     deep._last_count.clear()
     banded = shadow.build_light(gl, light, hairs, skin, shadow.light_options(s, 0))
     assert banded.stats["passes"] > 5

@@ -86,7 +86,8 @@ def build_light(ctx, light, hairs, skin=None, options: dict | None = None, geom=
         if own_skin:
             skin_tex = raster.nearest_depth(ctx, geom, m.frame, "skin")
         if mode == "deep":
-            r = deep.build(ctx, geom, m.frame, m.eps, skin_tex, key=(light.name, m.frame.resolution))
+            r = deep.build(ctx, geom, m.frame, m.eps, skin_tex, key=(light.name, m.frame.resolution),
+                           estimate=deep.estimate_fragments(hairs, m.frame))
             m.index, m.pool = r.index, r.pool
             m.stats.update(fragments=r.fragments, passes=r.passes, nodes=int(len(r.pool)))
         elif mode == "depth":

@@ -2,13 +2,15 @@
 
 1. Raster: every hair fragment seen from the light is appended to its texel's linked list with its
    depth, opacity and the mask of the texel's 16 samples it covers (``glsl/shadow_deep.frag.glsl``).
-   The pool's size is checked after the pass: if fragments were dropped the pass runs again with a
-   pool of the size counted; past ``MAX_FRAGMENT_BYTES`` the map is built in bands of rows (scissor).
+   The fragment arrays' size is checked after the pass: if fragments were dropped the pass runs again
+   with arrays of the size counted; past the driver's storage-block limit the map is drawn in bands of
+   rows (scissor), each resolved before the next is drawn.
 2. Resolve (``glsl/shadow_resolve.comp.glsl``): per texel, the fragments in depth order give the
    box-prefiltered visibility V(z) of its 16 samples, the skin ends it at 0, and it is compressed to a
-   piecewise-linear function within ``eps`` (the paper's §4).
-3. Compact (``glsl/shadow_compact.comp.glsl``): the nodes of every texel, contiguous in one pool,
-   found through (offset, count) per texel. Variable length: nothing is truncated.
+   piecewise-linear function within ``eps`` (the paper's §4), written to the node pool with exactly
+   the room it needs (texels of more than ``LOCAL`` nodes in a second pass, the pool grown if short).
+3. The host puts every texel's nodes in texel order (so the result does not depend on the order of
+   the GPU's atomics) and keeps (offset, count) per texel. Variable length: nothing is truncated.
 
 Storage: ``index`` (res, res, 2) uint32 (offset, count) and ``pool`` (N,) uint32 nodes, each
 ``depth24 << 8 | value8`` with the depth quantised over the light's [zmin, zmax].
@@ -27,9 +29,9 @@ from .lightspace import LightFrame
 
 log = logging.getLogger("hairpass.shadow")
 
-MAX_FRAGMENT_BYTES = 1 << 30   # a pass's fragment pool at most (a band is split above it)
-FRAGMENT_BYTES = 12            # next, depth, alpha16|mask16
+MAX_FRAGMENT_BYTES = 1 << 30   # per fragment array, at most (and at most the driver's block size)
 BATCH = 16                     # fragments the resolve sorts at a time
+LOCAL = 32                     # nodes a texel keeps locally; longer texels get a second pass
 VALUE_QUANTUM = 1.0 / 255.0
 Z_QUANTUM = 1.0 / 16777215.0
 END = 0xFFFFFFFF
@@ -61,39 +63,66 @@ def internal_eps(eps: float) -> float:
     return max(float(eps) - 0.5 * VALUE_QUANTUM, 0.0)
 
 
-def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=None, key=None) -> DeepResult:
-    """The deep map of one light. ``skin_tex``: the skin's nearest-depth texture or None."""
+def estimate_fragments(hairs, frame: LightFrame) -> int:
+    """About how many covered-texel fragments the hair makes (sizes the first pass; a wrong guess costs
+    one more pass, never a wrong map): per hair, (length + 1) x (width + 1) in texels."""
+    if hairs is None or len(hairs) == 0:
+        return 0
+    P = hairs.P.astype(np.float64)
+    length = np.linalg.norm(np.diff(P, axis=1), axis=2).sum(1)
+    texel = frame.texel(np.abs(P[:, 0] @ frame.M[2, :3] + frame.M[2, 3]))
+    width = np.maximum(hairs.width.mean(1) / texel, raster.MIN_WIDTH)
+    return int(((length / texel + 1.0) * (width + 1.0)).sum())
+
+
+def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=None, key=None,
+          estimate: int | None = None) -> DeepResult:
+    """The deep map of one light. ``skin_tex``: the skin's nearest-depth texture or None.
+
+    Every GPU buffer stays within the driver's storage-block limit (128 MiB on llvmpipe): the map is
+    drawn in bands of rows small enough for the heads, the fragment arrays and the node pool.
+    """
     res = frame.resolution
-    n_texels = res * res
-    heads = ctx.buffer(reserve=n_texels * 4)
-    counter = ctx.buffer(reserve=4)
-    guess = _last_count.get(key, 2 * n_texels)
-    cap_max = MAX_FRAGMENT_BYTES // FRAGMENT_BYTES
-    capacity = int(min(max(guess * 1.1, 1 << 16), cap_max))
-    frags = ctx.buffer(reserve=capacity * FRAGMENT_BYTES)
-    bands = [(0, res)]
+    limit = raster.ssbo_limit(ctx)
+    cap_max = min(MAX_FRAGMENT_BYTES, limit) // 4
+    max_rows = max(1, min(res, limit // (8 * res)))   # heads (4 B) and counts (8 B) per texel
+    guess = _last_count.get(key, estimate if estimate else 2 * res * res)
+    # bands: as few as the heads and the expected fragments allow (hair spreads unevenly: 20 % spare)
+    rows = min(max_rows, max(1, int(res / np.ceil(guess * 1.2 / cap_max))))
+    bands = [(y, min(y + rows, res)) for y in range(0, res, rows)]
+    capacity = int(min(max(guess * 1.1 / len(bands), 1 << 16), cap_max))
+    buffers = _Buffers(ctx, max_rows * res, capacity)
     index = np.zeros((res, res, 2), np.uint32)
-    pools, total, n_frag, passes = [], 0, 0, 0
+    pools, total, n_frag, passes, most = [], 0, 0, 0, 0
     try:
         while bands:
             y0, y1 = bands.pop(0)
             passes += 1
-            count = _raster(ctx, geom, frame, heads, frags, counter, capacity, y0, y1)
-            if count > capacity:
+            count = _raster(ctx, geom, frame, buffers, y0, y1)
+            most = max(most, count)
+            if count > buffers.capacity:
                 if count <= cap_max:
-                    capacity = int(min(count * 1.05 + 1024, cap_max))
-                    frags.release()
-                    frags = ctx.buffer(reserve=capacity * FRAGMENT_BYTES)
+                    buffers.grow(int(min(count * 1.05 + 1024, cap_max)))
                     bands.insert(0, (y0, y1))
                 elif y1 - y0 > 1:
                     mid = (y0 + y1) // 2
                     bands[:0] = [(y0, mid), (mid, y1)]
                 else:
                     raise RenderError(f"deep shadow map: {count} fragments in one row of texels exceed the "
-                                      f"pool's limit of {cap_max}; lower shadow_resolution or the hair count")
+                                      f"GPU's buffer limit ({limit >> 20} MiB); lower shadow_resolution or "
+                                      "the hair count")
                 continue
             n_frag += count
-            band_index, band_pool = _resolve(ctx, heads, frags, count, skin_tex, frame, eps, y0, y1)
+            band = _resolve(ctx, buffers, count, skin_tex, frame, eps, y0, y1, limit)
+            if band is None:   # the band's nodes do not fit one pool buffer: halve it
+                mid = (y0 + y1) // 2
+                if y1 - y0 <= 1:
+                    raise RenderError("deep shadow map: one row of texels has more nodes than the GPU's buffer "
+                                      "limit; raise shadow_error or lower shadow_resolution")
+                n_frag -= count
+                bands[:0] = [(y0, mid), (mid, y1)]
+                continue
+            band_index, band_pool = band
             band_index[..., 0] += np.uint32(total)
             index[y0:y1] = band_index
             pools.append(band_pool)
@@ -101,90 +130,133 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
             if total >= 1 << 32:
                 raise RenderError("deep shadow map: more than 2^32 nodes; lower shadow_resolution")
     finally:
-        for b in (heads, counter, frags):
-            b.release()
+        buffers.release()
     if key is not None:
         _last_count[key] = n_frag
     pool = np.concatenate(pools) if pools else np.zeros(0, np.uint32)
     return DeepResult(index, pool, n_frag, passes)
 
 
-def _raster(ctx, geom, frame, heads, frags, counter, capacity, y0, y1) -> int:
+class _Buffers:
+    """The raster's per-band GPU buffers: heads, a counter, the fragments' three arrays."""
+
+    def __init__(self, ctx, n_texels: int, capacity: int):
+        self.ctx = ctx
+        self.heads = ctx.buffer(reserve=n_texels * 4)
+        self.counter = ctx.buffer(reserve=4)
+        self.capacity = 0
+        self.arrays = []
+        self.grow(capacity)
+
+    def grow(self, capacity: int):
+        for b in self.arrays:
+            b.release()
+        self.capacity = int(capacity)
+        self.arrays = [self.ctx.buffer(reserve=self.capacity * 4) for _ in range(3)]   # next, depth, alpha|mask
+
+    def bind(self):
+        self.heads.bind_to_storage_buffer(0)
+        self.arrays[0].bind_to_storage_buffer(1)
+        self.counter.bind_to_storage_buffer(2)
+        self.arrays[1].bind_to_storage_buffer(3)
+        self.arrays[2].bind_to_storage_buffer(4)
+
+    def release(self):
+        for b in [self.heads, self.counter] + self.arrays:
+            b.release()
+        self.arrays = []
+
+
+def _raster(ctx, geom, frame, buffers, y0, y1) -> int:
     import moderngl
 
     res = frame.resolution
-    heads.clear(chunk=b"\xff\xff\xff\xff")
-    counter.clear()
+    buffers.heads.clear(chunk=b"\xff\xff\xff\xff")
+    buffers.counter.clear()
     prog = raster.ribbon_program(ctx, "shadow_deep.frag.glsl")
     raster.set_frame(prog, frame)
     raster.set_uniform(prog, "hp_sm_dilate", raster.DILATE)
     raster.set_uniform(prog, "hp_sm_min_width", raster.MIN_WIDTH)
-    raster.set_uniform(prog, "hp_sm_capacity", int(capacity))
+    raster.set_uniform(prog, "hp_sm_capacity", int(buffers.capacity))
     raster.set_uniform(prog, "hp_sm_ires", int(res))
+    raster.set_uniform(prog, "hp_sm_row0", int(y0))
     fbo = ctx.empty_framebuffer((res, res))
     fbo.use()
     fbo.scissor = (0, y0, res, y1 - y0)
     ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-    heads.bind_to_storage_buffer(0)
-    frags.bind_to_storage_buffer(1)
-    counter.bind_to_storage_buffer(2)
+    buffers.bind()
     geom.draw_hair(prog)
     ctx.memory_barrier()
     fbo.scissor = None
     raster.release_framebuffer(ctx, fbo)
-    return int(np.frombuffer(counter.read(), np.uint32)[0])
+    return int(np.frombuffer(buffers.counter.read(), np.uint32)[0])
 
 
-def _resolve(ctx, heads, frags, n_frag, skin_tex, frame, eps, y0, y1):
+def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
+    """Resolve one band -> (index (rows, res, 2), pool in texel order), or None if its nodes exceed
+    one buffer."""
     res = frame.resolution
     n = (y1 - y0) * res
+    prog = raster.compute_program(ctx, "shadow_resolve.comp.glsl", {"HP_SM_BATCH": BATCH, "HP_SM_LOCAL": LOCAL})
     alloc = ctx.buffer(reserve=4)
-    alloc.clear()
-    scratch = ctx.buffer(reserve=max(4 * (2 * n_frag + 3 * n), 4))
     counts = ctx.buffer(reserve=8 * n)
-    prog = raster.compute_program(ctx, "shadow_resolve.comp.glsl", {"HP_SM_BATCH": BATCH})
-    heads.bind_to_storage_buffer(0)
-    frags.bind_to_storage_buffer(1)
-    alloc.bind_to_storage_buffer(2)
-    scratch.bind_to_storage_buffer(3)
-    counts.bind_to_storage_buffer(4)
+    redo = ctx.buffer(reserve=4)
+    capacity = int(min(max(n_frag + 2 * n, 1024), limit // 4))
+    pool_buf = ctx.buffer(reserve=4 * capacity)
     dummy = None
-    if skin_tex is None:
-        dummy = ctx.texture((1, 1), 1, dtype="f4")
-        dummy.use(0)
-    else:
-        skin_tex.use(0)
-    for name, value in (("hp_sm_skin", 0), ("hp_sm_has_skin", int(skin_tex is not None)),
-                        ("hp_sm_ires", res), ("hp_sm_row0", y0), ("hp_sm_rows", y1 - y0),
-                        ("hp_sm_zmin", float(frame.zmin)), ("hp_sm_zscale", 1.0 / (frame.zmax - frame.zmin)),
-                        ("hp_sm_eps", internal_eps(eps))):
-        raster.set_uniform(prog, name, value)
-    prog.run((n + 63) // 64)
-    ctx.memory_barrier()
-    c = np.frombuffer(counts.read(), np.uint32).reshape(n, 2)
+    try:
+        buffers.bind()
+        if skin_tex is None:
+            dummy = ctx.texture((1, 1), 1, dtype="f4")
+            dummy.use(0)
+        else:
+            skin_tex.use(0)
+        for name, value in (("hp_sm_skin", 0), ("hp_sm_has_skin", int(skin_tex is not None)),
+                            ("hp_sm_ires", res), ("hp_sm_row0", y0), ("hp_sm_rows", y1 - y0),
+                            ("hp_sm_zmin", float(frame.zmin)), ("hp_sm_zscale", 1.0 / (frame.zmax - frame.zmin)),
+                            ("hp_sm_eps", internal_eps(eps))):
+            raster.set_uniform(prog, name, value)
+        while True:
+            alloc.clear()
+            for b, unit in ((alloc, 2), (pool_buf, 5), (counts, 6), (redo, 7)):
+                b.bind_to_storage_buffer(unit)
+            raster.set_uniform(prog, "hp_sm_capacity", capacity)
+            raster.set_uniform(prog, "hp_sm_second_pass", 0)
+            raster.set_uniform(prog, "hp_sm_n_redo", 0)
+            raster.run_compute(prog, n)
+            ctx.memory_barrier()
+            c = np.frombuffer(counts.read(), np.uint32).reshape(n, 2)
+            long_ = np.nonzero(c[:, 0] == END)[0].astype(np.uint32)
+            if len(long_):
+                redo.release()
+                redo = ctx.buffer(long_.tobytes())
+                redo.bind_to_storage_buffer(7)
+                raster.set_uniform(prog, "hp_sm_second_pass", 1)
+                raster.set_uniform(prog, "hp_sm_n_redo", len(long_))
+                raster.run_compute(prog, len(long_))
+                ctx.memory_barrier()
+                c = np.frombuffer(counts.read(), np.uint32).reshape(n, 2)
+            used = int(np.frombuffer(alloc.read(), np.uint32)[0])
+            if used <= capacity:
+                break
+            if used > limit // 4:
+                return None
+            capacity = used
+            pool_buf.release()
+            pool_buf = ctx.buffer(reserve=4 * capacity)
+        raw = np.frombuffer(pool_buf.read(4 * used) if used else b"", np.uint32)
+    finally:
+        for b in (alloc, counts, redo, pool_buf):
+            b.release()
+        if dummy is not None:
+            dummy.release()
+    # texel order: a texel's nodes from the offset its atomic got, to a running offset
     cnt = c[:, 1].astype(np.int64)
     off = np.zeros(n, np.int64)
     np.cumsum(cnt[:-1], out=off[1:])
     total = int(cnt.sum())
-    pool = np.zeros(0, np.uint32)
-    if total:
-        offsets = ctx.buffer(off.astype(np.uint32).tobytes())
-        pool_buf = ctx.buffer(reserve=4 * total)
-        comp = raster.compute_program(ctx, "shadow_compact.comp.glsl")
-        scratch.bind_to_storage_buffer(0)
-        counts.bind_to_storage_buffer(1)
-        offsets.bind_to_storage_buffer(2)
-        pool_buf.bind_to_storage_buffer(3)
-        raster.set_uniform(comp, "hp_sm_n", n)
-        comp.run((n + 63) // 64)
-        ctx.memory_barrier()
-        pool = np.frombuffer(pool_buf.read(), np.uint32).copy()
-        offsets.release()
-        pool_buf.release()
-    for b in (alloc, scratch, counts):
-        b.release()
-    if dummy is not None:
-        dummy.release()
+    src = np.repeat(c[:, 0].astype(np.int64) - off, cnt) + np.arange(total)
+    pool = raw[src] if total else np.zeros(0, np.uint32)
     index = np.stack([off.astype(np.uint32), cnt.astype(np.uint32)], axis=1).reshape(y1 - y0, res, 2)
     return index, pool
 
@@ -207,20 +279,20 @@ def resolve_fragments(ctx, frame: LightFrame, texel, depth, alpha, mask, eps: fl
     for i in range(F):   # small test inputs: prepend as atomicExchange does
         nxt[i] = heads[texel[i]]
         heads[texel[i]] = i
-    rec = np.zeros((max(F, 1), 3), np.uint32)
-    rec[:F, 0] = nxt
-    rec[:F, 1] = np.asarray(depth, np.float32).view(np.uint32)
     a = np.round(np.clip(np.asarray(alpha, np.float64), 0, 1) * 65535).astype(np.uint32)
-    rec[:F, 2] = (a << 16) | np.asarray(mask, np.uint32)
-    hb, fb = ctx.buffer(heads.tobytes()), ctx.buffer(rec.tobytes())
+    buffers = _Buffers(ctx, res * res, max(F, 1))
+    buffers.heads.write(heads.tobytes())
+    if F:
+        buffers.arrays[0].write(nxt.tobytes())
+        buffers.arrays[1].write(np.asarray(depth, np.float32).tobytes())
+        buffers.arrays[2].write(((a << 16) | np.asarray(mask, np.uint32)).astype(np.uint32).tobytes())
     skin_tex = None
     if skin_depth is not None:
         skin_tex = ctx.texture((res, res), 1, np.ascontiguousarray(skin_depth, np.float32).tobytes(), dtype="f4")
         skin_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
     try:
-        return _resolve(ctx, hb, fb, F, skin_tex, frame, eps, 0, res)
+        return _resolve(ctx, buffers, F, skin_tex, frame, eps, 0, res, raster.ssbo_limit(ctx))
     finally:
-        hb.release()
-        fb.release()
+        buffers.release()
         if skin_tex is not None:
             skin_tex.release()

@@ -25,7 +25,7 @@ def visibility(ctx, maps: ShadowMaps, light, P, is_hair: bool = True) -> np.ndar
     maps.bind(prog, 0)
     raster.set_uniform(prog, "hp_probe_light", maps.index_of(light))
     raster.set_uniform(prog, "hp_probe_n", n)
-    prog.run((n + 63) // 64)
+    raster.run_compute(prog, n)
     ctx.memory_barrier()
     out = np.frombuffer(dst.read(), np.float32).copy()
     src.release()

@@ -17,7 +17,7 @@ from ..model import Hairs, Mesh
 from .lightspace import LightFrame
 
 SEGMENTS = 8            # quads per hair (a 4-CV Bezier of fur length bends little)
-DILATE = 0.7072         # texels: half a texel's diagonal, so every texel the ribbon touches is drawn
+DILATE = 0.375          # texels x (|n.x| + |n.y|): reaches every texel with a sample inside the ribbon
 MIN_WIDTH = 0.5         # texels: two sample spacings; thinner hair is widened, its opacity scaled down
 FAR = 1e30              # "no surface" in depth maps
 
@@ -59,6 +59,18 @@ def release_framebuffer(ctx, fbo):
         d["parking-fbo"] = ctx.empty_framebuffer((1, 1))
     d["parking-fbo"].use()
     fbo.release()
+
+
+def run_compute(prog, n: int, local: int = 64):
+    """Dispatch ``n`` invocations as a 2D grid of groups (one dimension holds at most 65535 groups)."""
+    groups = max((n + local - 1) // local, 1)
+    gx = min(groups, 32768)
+    prog.run(gx, (groups + gx - 1) // gx)
+
+
+def ssbo_limit(ctx) -> int:
+    """The largest shader storage block the driver binds (128 MiB on llvmpipe)."""
+    return int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27))
 
 
 def set_uniform(prog, name: str, value):

@@ -1,0 +1,134 @@
+"""Shadow-map benchmark: 300,000 hairs on a sphere, a 2048² map, and each mode against a 4096² deep map
+without compression (the reference).
+
+Prints, per mode: build time, memory, nodes per texel (deep), lookup cost (the GPU lookup the renderer
+includes, at a 1080p frame's worth of points) and the mean / 99th-percentile error of V at points along
+the hairs and on the skin against the reference, each time also as a ratio to the reference's figure.
+Aims (issue 6): deep 2048² build <= 3 s on 2 cores, <= 128 MB per light.
+
+    .venv/bin/python bench/bench_shadow.py [--hairs 300000] [--res 2048] [--ref-res 4096]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from hairpass import scene as sc
+from hairpass import shadow
+from hairpass.gl import create_context, renderer
+from hairpass.model import Hairs, Mesh
+from hairpass.shadow import probe
+
+
+def sphere(r=1.0, n_lat=64, n_lon=128) -> Mesh:
+    th = np.linspace(0, np.pi, n_lat + 1)
+    ph = np.linspace(0, 2 * np.pi, n_lon, endpoint=False)
+    T, Ph = np.meshgrid(th, ph, indexing="ij")
+    N = np.stack([np.sin(T) * np.cos(Ph), np.cos(T), np.sin(T) * np.sin(Ph)], -1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(n_lat), np.arange(n_lon), indexing="ij")
+    a, b = i * n_lon + j, i * n_lon + (j + 1) % n_lon
+    c, d = a + n_lon, b + n_lon
+    tris = np.concatenate([np.stack([a, c, b], -1).reshape(-1, 3), np.stack([b, c, d], -1).reshape(-1, 3)])
+    return Mesh(P=(r * N).astype(np.float32), N=N.astype(np.float32), triangles=tris.astype(np.int32),
+                uv=np.zeros((len(tris), 3, 2), np.float32))
+
+
+def fur(n: int, r=1.0, length=0.08, seed=1) -> Hairs:
+    rng = np.random.default_rng(seed)
+    v = rng.normal(size=(n, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    comb = np.cross(v, [0.0, 1.0, 0.0]) + 1e-3
+    comb /= np.linalg.norm(comb, axis=1, keepdims=True)
+    L = length * (1 - 0.3 * rng.random(n))[:, None]
+    root = v * r
+    P = np.stack([root, root + v * L / 3, root + (v * 0.55 + comb * 0.25) * L,
+                  root + (v * 0.6 + comb * 0.7) * L], 1)
+    return Hairs.from_arrays(P, width=[0.002, 0.0005], opacity=[0.8, 0.5], surface_normal=v)
+
+
+def points(hairs: Hairs, skin: Mesh, n: int, seed=2):
+    """Where the renderer looks shadows up: points along hairs, and on the skin."""
+    rng = np.random.default_rng(seed)
+    h = rng.integers(0, len(hairs), n)
+    t = rng.random(n)[:, None]
+    P = hairs.P[h].astype(np.float64)
+    s = 1 - t
+    on_hair = (s ** 3 * P[:, 0] + 3 * s * s * t * P[:, 1] + 3 * s * t * t * P[:, 2] + t ** 3 * P[:, 3])
+    v = rng.normal(size=(n, 3))
+    on_skin = v / np.linalg.norm(v, axis=1, keepdims=True) * 1.0
+    return on_hair, on_skin
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--hairs", type=int, default=300_000)
+    ap.add_argument("--res", type=int, default=2048)
+    ap.add_argument("--ref-res", type=int, default=4096)
+    ap.add_argument("--lookups", type=int, default=1920 * 1080)
+    args = ap.parse_args()
+
+    ctx = create_context()
+    print(f"GL_RENDERER: {renderer(ctx)}")
+    hairs, skin = fur(args.hairs), sphere()
+    light = {"name": "key", "type": "distant", "direction": [-0.4, -1.0, -0.3]}
+    on_hair, on_skin = points(hairs, skin, 100_000)
+
+    def one(mode, res, eps=0.01, repeat=1):
+        s = sc.from_dict({"light": [{**light, "shadow": mode, "shadow_resolution": res, "shadow_error": eps}]})
+        best = None
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            maps = shadow.build(ctx, s, hairs, skin)
+            dt = time.perf_counter() - t0
+            best = dt if best is None else min(best, dt)
+        return maps, best
+
+    print(f"{args.hairs} hairs, sphere skin of {len(skin.triangles)} triangles; light {light['direction']}")
+    shadow.build(ctx, sc.from_dict({"light": [{**light, "shadow_resolution": 256}]}), hairs, skin)  # warm-up
+
+    ref, t_ref = one("deep", args.ref_res, eps=0.0)
+    ref_m = ref.lights[0]
+    ref_h, ref_s = ref.visibility(0, on_hair, True), ref.visibility(0, on_skin, False)
+    print(f"reference: deep {args.ref_res}² eps=0 built in {t_ref:.2f} s, {ref_m.nbytes / 1e6:.1f} MB, "
+          f"{ref_m.nodes_per_texel:.2f} nodes/texel, {ref_m.stats['fragments'] / 1e6:.1f} M fragments, "
+          f"{ref_m.stats['passes']} raster pass(es)")
+
+    lookup_pts = np.concatenate([on_hair, on_skin])
+    reps = int(np.ceil(args.lookups / len(lookup_pts)))
+    P_look = np.tile(lookup_pts, (reps, 1))[: args.lookups]
+
+    def lookup_time(maps):
+        probe.visibility(ctx, maps, 0, P_look[:1000])   # compile, upload
+        t0 = time.perf_counter()
+        probe.visibility(ctx, maps, 0, P_look)
+        return time.perf_counter() - t0
+
+    t_look_ref = lookup_time(ref)
+    print(f"reference lookup: {t_look_ref * 1e3:.0f} ms for {args.lookups} points\n")
+    print(f"{'mode':<9}{'res':>6}{'build s':>9}{'x ref':>7}{'MB':>8}{'x ref':>7}{'nodes/tx':>9}"
+          f"{'lookup ms':>10}{'x ref':>7}{'hair MAE':>9}{'p99':>6}{'skin MAE':>9}{'p99':>6}")
+    rows = [("deep", args.res, 0.01), ("deep", args.res, 0.0), ("depth", args.res, 0.0),
+            ("opacity", args.res, 0.0)]
+    for mode, res, eps in rows:
+        maps, t = one(mode, res, eps, repeat=1)
+        m = maps.lights[0]
+        tl = lookup_time(maps)
+        eh = np.abs(maps.visibility(0, on_hair, True) - ref_h)
+        es = np.abs(maps.visibility(0, on_skin, False) - ref_s)
+        name = mode + (f" e={eps:g}" if mode == "deep" else "")
+        print(f"{name:<9}{res:>6}{t:>9.2f}{t / t_ref:>7.2f}{m.nbytes / 1e6:>8.1f}{m.nbytes / ref_m.nbytes:>7.2f}"
+              f"{m.nodes_per_texel:>9.2f}{tl * 1e3:>10.0f}{tl / t_look_ref:>7.2f}{eh.mean():>9.4f}"
+              f"{np.percentile(eh, 99):>6.2f}{es.mean():>9.4f}{np.percentile(es, 99):>6.2f}")
+        if mode == "deep" and eps > 0:
+            st = m.stats
+            print(f"{'':9}  {st['fragments'] / 1e6:.1f} M fragments, {st['nodes'] / 1e6:.1f} M nodes, "
+                  f"{st['passes']} raster pass(es); aims: build <= 3 s ({'met' if t <= 3 else 'missed'}), "
+                  f"<= 128 MB ({'met' if m.nbytes <= 128e6 else 'missed'})")
+        maps.release()
+
+
+if __name__ == "__main__":
+    main()
