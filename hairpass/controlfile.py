@@ -71,7 +71,10 @@ def _fmt(a: np.ndarray) -> list[str]:
     """Per row, its float32 values as shortest round-trip text joined by spaces."""
     a = np.asarray(a, np.float32)
     a = a.reshape(len(a), -1)
-    flat = [str(x) for x in a.ravel()]  # numpy's float32 str is the shortest text that reads back exactly
+    # numpy's float32 str is the shortest text that reads back exactly — unless someone switched numpy to
+    # its 1.13 print mode (colour-science does so on import), which rounds to 8 significant digits
+    with np.printoptions(legacy=False):
+        flat = [str(x) for x in a.ravel()]
     k = a.shape[1]
     if k == 1:
         return flat

@@ -44,6 +44,14 @@ def test_xml_compact_xml_is_exact(tmp_path, ch):
     assert (tmp_path / "b.hpc").stat().st_size * 4 < (tmp_path / "a.xml").stat().st_size
 
 
+def test_exact_even_after_colour_science_changes_numpy_print_mode(tmp_path, ch):
+    import colour  # noqa: F401  (sets numpy's legacy 1.13 print mode on import)
+
+    with np.printoptions(legacy="1.13"):
+        controlfile.write(tmp_path / "a.xml", ch)
+    assert_same(controlfile.read(tmp_path / "a.xml"), ch)
+
+
 def test_read_tells_the_forms_apart_by_content(tmp_path, ch):
     controlfile.write(tmp_path / "a.hpc", ch)
     (tmp_path / "a.hpc").rename(tmp_path / "misnamed.xml")
