@@ -108,11 +108,22 @@ def main():
             farm.run(c, shots.render_task, jobs, lambda j, r: done.__setitem__(j[1], r), fail)
             wall = time.perf_counter() - t2
         assert all(r.ok for r in done.values()), [r.message for r in done.values() if not r.ok][:1]
-        same = all((tmp / "serial" / f"f.{f:04d}.exr").read_bytes() == (tmp / "farm" / f"f.{f:04d}.exr").read_bytes()
-                   for f in frames)
+        differ = [f for f in frames
+                  if (tmp / "serial" / f"f.{f:04d}.exr").read_bytes() != (tmp / "farm" / f"f.{f:04d}.exr").read_bytes()]
+        same = not differ
         per_farm = wall / len(frames)
         print(f"{a.workers} Dask workers:  {per_farm:6.2f} s/frame  ({wall:.1f} s for {len(frames)})   "
               f"{per_serial / per_farm:.2f}x serial's throughput; byte-identical to serial: {same}")
+        for f in differ[:3]:  # say where and how much, for the renderer's determinism
+            from hairpass import exr
+
+            A, B = exr.read(tmp / "serial" / f"f.{f:04d}.exr"), exr.read(tmp / "farm" / f"f.{f:04d}.exr")
+            worst = {k: (float(np.nanmax(np.abs(A.layers[k] - B.layers[k]))),
+                         int((np.abs(A.layers[k] - B.layers[k]).max(-1) > 0).sum())) for k in A.layers}
+            worst = {k: v for k, v in worst.items() if v[0] > 0}
+            print(f"   frame {f} differs: " + ", ".join(f"{k or 'beauty'} max {d:.3g} on {n} px" for k, (d, n) in
+                                                    sorted(worst.items(), key=lambda kv: -kv[1][1])[:4])
+                  + ("" if worst else "only in metadata/bytes"))
         print(f"   (not counted: cluster start {start:.1f} s, a warm-up frame on every worker {warm:.1f} s)")
 
         # the cache on a still shot: the same control file every frame
