@@ -24,13 +24,24 @@ root_width = 0.0035
 tip_width = 0.0008
 root_colour = [0.20, 0.12, 0.07]
 tip_colour = [0.62, 0.47, 0.30]
+# combed back toward the tail and down the flanks, lying close to the skin
+comb_direction = [-1.0, -0.5, 0.0]
+comb_strength = 0.55
+bend = 0.4
+bend_random = 0.4
+orientation_random = 25.0
+
+[guard]
+density = 15.0
+length = 0.11
+comb_strength = 0.45
 """
 
 SCENE_TOML = """\
 # The demo's scene (hairpass render): the critter three-quarter on, a warm key and a cool rim.
 [camera]
-position = [1.45, 0.95, 2.2]
-look_at = [0.0, 0.55, 0.0]
+position = [1.55, 1.0, 2.45]
+look_at = [0.0, 0.5, 0.0]
 up = [0.0, 1.0, 0.0]
 fov = 36.0
 resolution = [{width}, {height}]
@@ -62,8 +73,8 @@ opacity = [0.9, 0.6]
 def add_arguments(p):
     p.add_argument("-o", "--output", default="out", metavar="DIR", help="folder for everything the demo makes (default: out)")
     p.add_argument("--frames", default="1", metavar="RANGE", help="frames to render of the 4-frame loop, e.g. 1-4 (default: 1)")
-    p.add_argument("--resolution", default="960x540", metavar="WxH", help="image size (default: 960x540)")
-    p.add_argument("--density", type=float, default=36000.0, help="hairs per unit rest area (default: 36000, ~140k hairs)")
+    p.add_argument("--resolution", default="1280x720", metavar="WxH", help="image size (default: 1280x720)")
+    p.add_argument("--density", type=float, default=48000.0, help="hairs per unit rest area (default: 48000, ~190k hairs)")
 
 
 def run(args) -> int:
