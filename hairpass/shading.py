@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, RenderError
+from .random import lowbias32
 from .scene import SCHEMA, register_section
 
 # --------------------------------------------------------------------------------------------------
@@ -159,14 +160,7 @@ def _u32(x):
 
 def hash_u32(x):
     """``hp_hash``: lowbias32 (Chris Wellons) on uint32, wrapping like GLSL's uint."""
-    x = _u32(x)
-    with np.errstate(over="ignore"):
-        x = x ^ (x >> np.uint32(16))
-        x = x * np.uint32(0x7FEB352D)
-        x = x ^ (x >> np.uint32(15))
-        x = x * np.uint32(0x846CA68B)
-        x = x ^ (x >> np.uint32(16))
-    return x
+    return lowbias32(_u32(x))
 
 
 def hash01(h):

@@ -5,7 +5,7 @@ from test_groom_helpers import bumpy, grid, moved, rotation
 from hairpass import obj
 from hairpass.errors import InputError
 from hairpass.groom import groom, grow, load_params, local_frames, rest_areas
-from hairpass.groom.random import f_r, lowbias32
+from hairpass.random import f_r, lowbias32
 from hairpass.model import Mesh
 
 # a plain groom: straight hairs along the surface normal, no comb, no guard hairs

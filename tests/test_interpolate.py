@@ -8,7 +8,7 @@ import pytest
 from hairpass.errors import InputError
 from hairpass.interpolate import InterpolateOptions, counts, expected_count, interpolate, iter_interpolate
 from hairpass.interpolate import modes, reference, sampling, synthetic
-from hairpass.interpolate import random as rnd
+from hairpass import random as rnd
 from hairpass.model import Hairs
 
 

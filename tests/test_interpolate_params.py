@@ -11,7 +11,7 @@ from test_groom_helpers import bumpy, grid, moved, rotation
 from hairpass import controlfile
 from hairpass.errors import InputError
 from hairpass.groom import groom, grow
-from hairpass.groom.random import f_r
+from hairpass.random import f_r
 from hairpass.interpolate import InterpolateOptions, counts, interpolate, params, reference, sampling, synthetic
 from hairpass.model import Mesh
 

@@ -19,7 +19,7 @@ from ..obj import face_normals
 from . import maps
 from .deform import grow
 from .params import GroomParams, MapSpec, load_params
-from .random import f_r, key, uniform
+from ..random import f_r, key, uniform
 
 SHAPE = ("length", "length_random", "bend", "bend_rolloff", "bend_random", "orientation",
          "orientation_random", "twist", "twist_rolloff", "twist_random", "comb_strength")

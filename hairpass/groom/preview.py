@@ -12,7 +12,7 @@ import numpy as np
 
 from ..files import atomic_path
 from ..model import ControlHairs, Hairs, Mesh
-from .random import uniform
+from ..random import uniform
 
 
 def sample_hairs(ch: ControlHairs, n: int, seed: int = 0) -> Hairs:

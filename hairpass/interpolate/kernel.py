@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..jit import drjit
-from . import random as rnd
+from .. import random as rnd
 from .sampling import N_IN, N_OUT, NORMAL, OFFSETS, Packed, unpack
 
 _tables: dict = {}

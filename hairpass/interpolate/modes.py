@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import random as rnd
+from .. import random as rnd
 
 
 # ---- smooth roots ---------------------------------------------------------------------------------

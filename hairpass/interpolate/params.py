@@ -43,7 +43,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import ControlHairs
-from . import random as rnd
+from .. import random as rnd
 
 SCALARS = ("length_value", "length_random", "bend_value", "bend_random", "bend_rolloff", "twist_value",
            "twist_random", "twist_rolloff", "orientation_random")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import random as rnd
+from .. import random as rnd
 from .sampling import N_IN, N_OUT, NORMAL, OFFSETS, Packed, unpack
 
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import ControlHairs
-from . import random as rnd
+from .. import random as rnd
 
 # input channels of the packed point table, in order; the output adds "rand" after them
 CHANNELS = (("P", 12), ("width", 2), ("colour", 6), ("opacity", 2), ("surface_normal", 3), ("surface_uv", 2))
