@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from hairpass import exr, review
+from hairpass.errors import InputError
 from conftest import run_cli
 
 
@@ -60,24 +61,83 @@ def test_command_writes_page_and_contact_sheet(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     write_frames(a)
     write_frames(b, scale=0.5)
-    code, out, err = run_cli("review", a, "--compare", b, "--max-width", "24")
+    code, out, err = run_cli("review", a, "--compare", b, "--max-width", "24", "--columns", "2")
     assert code == 0, err
     html = (a / "review.html").read_text()
     data = json.loads(re.search(r"const DATA = (.*?);\n", html).group(1))
-    assert data["frames"] == [1, 2, 3] and data["width"] == 24 and data["height"] == 16
-    assert len(data["a"]) == 3 and all(len(row) == 5 for row in data["a"]) and data["b"] is not None
+    [shot] = data["shots"]
+    assert shot["name"] == "out" and shot["frames"] == [1, 2, 3] and shot["size"] == [48, 32]
+    assert shot["width"] == 24 and shot["height"] == 16
+    assert len(shot["a"]) == 3 and all(len(row) == 5 for row in shot["a"]) and shot["b"] is not None
     assert "http" not in html.replace("http-equiv", "")  # self-contained: nothing to fetch
     from PIL import Image
 
     sheet = np.asarray(Image.open(a / "review_contact.png"))
-    # a header row and a column of labels, then 3 rows of 5 thumbnails 24 wide
-    assert sheet.shape[1] == 56 + 5 * (24 + 4) + 4 and sheet.shape[0] == 20 + 3 * (16 + 4) + 4
-    label = sheet[:20, 60:84]
-    assert (label > 150).any()  # the pass names are drawn
-    # the beauty thumbnail of frame 1: the display transform of the EXR's pixels (reduced), within 8-bit
-    cell = sheet[20:36, 60:84].astype(float) / 255
-    ref = review.display(review.reduce(exr.read(a / "out.0001.exr").layers[""][..., :3], 24))
-    assert np.abs(cell - ref).max() < 3 / 255
+    shots = review.load_shots(a, 24)
+    (W, H), cells = review.sheet_cells(shots, 200, 2)
+    assert sheet.shape == (H, W, 3)
+    # 3 frames x 5 passes, in rows of at most 2 columns: 3 rows a frame, the frames one under another
+    assert len(cells) == 15 and {c.x for c in cells} == {review.PAD, review.PAD + 24 + review.PAD}
+    first = [c for c in cells if c.frame == 0]
+    assert [(c.x, c.y) for c in first[:3]] == [(6, first[0].y), (36, first[0].y), (6, first[0].y + 16 + 16 + 6)]
+    assert min(c.y for c in cells if c.frame == 1) > max(c.y + c.h for c in first)
+    for c in cells:
+        # the pass name is written in the line above its thumbnail
+        assert (sheet[c.y - review.LABEL:c.y, c.x:c.x + c.w] > 150).any()
+    # a thumbnail is the display transform of the EXR's pixels (reduced), within 8-bit
+    for c in (cells[0], cells[7]):
+        view = shots[0].views[c.view]
+        layers = exr.read(a / f"out.{c.frame + 1:04d}.exr").layers
+        ref = review.display(review.reduce(review.view_pixels(layers, view), 24), 0, view.gain)
+        cell = sheet[c.y:c.y + c.h, c.x:c.x + c.w].astype(float) / 255
+        assert np.abs(cell - ref).max() < 3 / 255, (c, view.name)
+
+
+def test_shot_names_group_the_files():
+    assert review.shot_and_frame("demo.0001.exr") == ("demo", 1)
+    assert review.shot_and_frame("demo_comp.0012.exr") == ("demo_comp", 12)
+    assert review.shot_and_frame("beauty_0007.exr") == ("beauty", 7)
+    assert review.shot_and_frame("still.exr") == ("still", None)
+    assert review.shot_and_frame("0003.exr") == ("", 3)
+
+
+def two_shots(folder):
+    """A demo folder: the passes (demo.000f.exr, 48x32, 4 layers) and the composite (demo_comp, 40x20, beauty)."""
+    for f in (1, 2):
+        write_frames(folder, frames=(f,))
+        (folder / f"out.{f:04d}.exr").rename(folder / f"demo.{f:04d}.exr")
+        exr.write(folder / f"demo_comp.{f:04d}.exr", {"": np.full((20, 40, 4), 0.25 * f, np.float32)})
+
+
+def test_two_shots_in_a_folder_are_two_shots_not_two_renders(tmp_path):
+    two_shots(tmp_path)
+    shots = review.load_shots(tmp_path)
+    assert [(s.name, s.frames, s.size) for s in shots] == [("demo", [1, 2], (48, 32)), ("demo_comp", [1, 2], (40, 20))]
+    assert [v.name for v in shots[1].views] == ["beauty", "alpha"]  # not the union with demo's passes
+    with pytest.raises(InputError, match="holds 2 shots .'demo', 'demo_comp'.: name one"):
+        review.load_shot(tmp_path)
+    assert review.load_shot(tmp_path, name="demo_comp").size == (40, 20)
+    # --passes keeps what each shot has; a shot with none of them is left out
+    assert [s.name for s in review.load_shots(tmp_path, passes=["shadow_key"])] == ["demo"]
+    with pytest.raises(InputError, match="no pass rim"):
+        review.load_shots(tmp_path, passes=["beauty", "rim"])
+
+    code, _, err = run_cli("review", tmp_path, "--compare", tmp_path)
+    assert code == 0, err
+    data = json.loads(re.search(r"const DATA = (.*?);\n", (tmp_path / "review.html").read_text()).group(1))
+    assert [(s["name"], s["frames"], s["width"]) for s in data["shots"]] == [("demo", [1, 2], 48), ("demo_comp", [1, 2], 40)]
+    assert all(s["b"] is not None for s in data["shots"])  # B matched by shot name
+    # the sheet: a titled section per shot, the composite's below the passes'
+    (W, H), cells = review.sheet_cells(review.load_shots(tmp_path))
+    assert max(c.y + c.h for c in cells if c.shot == 0) < min(c.y for c in cells if c.shot == 1)
+    assert len([c for c in cells if c.shot == 1]) == 2 * 2
+
+
+def test_compare_with_no_shot_in_common_is_a_clear_error(tmp_path):
+    two_shots(tmp_path / "a")
+    write_frames(tmp_path / "b")
+    code, _, err = run_cli("review", tmp_path / "a", "--compare", tmp_path / "b")
+    assert code == 1 and "compare renders of the same shots" in err
 
 
 def test_empty_folder_is_a_clear_error(tmp_path):

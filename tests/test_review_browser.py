@@ -116,3 +116,29 @@ def test_single_render_has_no_wipe(browser, tmp_path):
     page, errors = open_page(browser, tmp_path / "review.html")
     assert not page.is_visible("#wipe") and page.is_visible("#exposure")
     assert errors == []
+
+
+def test_shot_menu_switches_between_the_shots_of_a_folder(browser, tmp_path):
+    from test_review import two_shots
+
+    two_shots(tmp_path)
+    assert run_cli("review", tmp_path)[0] == 0
+    page, errors = open_page(browser, tmp_path / "review.html")
+    assert page.is_visible("#shot")
+    assert page.eval_on_selector_all("#shot option", "els => els.map(e => e.textContent)") == [
+        "demo (2 frames)", "demo_comp (2 frames)"]
+    assert page.eval_on_selector("#view", "c => [c.width, c.height]") == [48, 32]
+    assert "shot demo: 2 frames, 5 passes, 48×32" in page.inner_text("#shot-info")
+
+    page.select_option("#shot", "1")
+    page.wait_for_function("document.body.dataset.shot === 'demo_comp' && document.body.dataset.drawn === '0:0:0'")
+    assert page.eval_on_selector("#view", "c => [c.width, c.height]") == [40, 20]
+    assert page.eval_on_selector_all(".pass", "els => els.map(e => e.dataset.name)") == ["beauty", "alpha"]
+    # frame 1 of the composite is 0.25 everywhere: its display value, not demo's picture
+    view = canvas_pixels(page)
+    assert np.abs(view[..., :3].astype(float) - 255 * review.display(np.float32(0.25))).max() <= 1
+    page.fill("#frame", "1")
+    page.dispatch_event("#frame", "input")
+    page.wait_for_function("document.body.dataset.drawn === '1:0:0'")
+    assert np.abs(canvas_pixels(page)[..., :3].astype(float) - 255 * review.display(np.float32(0.5))).max() <= 1
+    assert errors == []
