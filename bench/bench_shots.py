@@ -82,6 +82,7 @@ def main():
         scene = make_inputs(tmp, frames, a.hairs, size)
         still = make_inputs(tmp, frames, a.hairs, size, still=True)
         print(f"inputs: {a.frames} frames, {a.hairs} hairs, {size[0]}x{size[1]}, made in {time.perf_counter() - t0:.1f} s")
+        start_code = shots.code_files()
         ctx = gl.shared_context()
         print(f"GL_RENDERER: {gl.renderer(ctx)}{' (software)' if gl.is_software(ctx) else ''}")
         # warm-up: shader compiles and the Dr.Jit kernel are not part of the figures
@@ -114,6 +115,14 @@ def main():
         per_farm = wall / len(frames)
         print(f"{a.workers} Dask workers:  {per_farm:6.2f} s/frame  ({wall:.1f} s for {len(frames)})   "
               f"{per_serial / per_farm:.2f}x serial's throughput; byte-identical to serial: {same}")
+        # the checkout may be edited while this runs: frames made by other code are not comparable
+        other = sorted(f for f, r in done.items() if r.code != serial.code)
+        other += [r.frame for r in serial.other_code]
+        changed = sorted(set(serial.changed) | {k for k, v in shots.code_files().items() if start_code.get(k) != v}
+                         | (start_code.keys() ^ shots.code_files().keys()))
+        if other or changed:
+            print(f"   sources changed during the run ({', '.join(changed[:5]) or 'a worker of another version'}): "
+                  f"frames {sorted(set(other))} were rendered by other code, the comparison is void for them")
         for f in differ[:3]:  # say where and how much, for the renderer's determinism
             from hairpass import exr
 

@@ -15,15 +15,23 @@ from test_shots import make_shot
 
 def test_two_workers_give_byte_identical_exrs(tmp_path):
     scene = make_shot(tmp_path / "in")
-    serial = shots.render_shot(scene, tmp_path / "serial" / "f.####.exr", [1, 2, 3, 4], cache=False,
-                               progress=False)
-    farmed = shots.render_shot(scene, tmp_path / "farm" / "f.####.exr", [1, 2, 3, 4], workers=2,
-                               cache=":memory:", progress=False)
+    for attempt in range(3):
+        # same code, same bytes: if the checkout's sources change under the test (they are shared), again
+        run = tmp_path / f"run{attempt}"
+        serial = shots.render_shot(scene, run / "serial" / "f.####.exr", [1, 2, 3, 4], cache=False,
+                                   progress=False)
+        farmed = shots.render_shot(scene, run / "farm" / "f.####.exr", [1, 2, 3, 4], workers=2,
+                                   cache=":memory:", progress=False)
+        stable = not (serial.changed or farmed.changed) and serial.code == farmed.code
+        if stable:
+            break
+    assert stable, f"the sources kept changing during the test: {serial.changed + farmed.changed}"
     assert serial.ok and farmed.ok, [r.message for r in farmed.failed]
     assert [r.frame for r in farmed.results] == [1, 2, 3, 4]
+    assert {r.code for r in serial.results + farmed.results} == {serial.code}  # every frame by the same code
     for f in (1, 2, 3, 4):
-        a = (tmp_path / "serial" / f"f.{f:04d}.exr").read_bytes()
-        b = (tmp_path / "farm" / f"f.{f:04d}.exr").read_bytes()
+        a = (run / "serial" / f"f.{f:04d}.exr").read_bytes()
+        b = (run / "farm" / f"f.{f:04d}.exr").read_bytes()
         assert a == b, f"frame {f} differs between the serial run and the farm"
     here = f"{os.uname().nodename}:{os.getpid()}"
     workers = {r.worker for r in farmed.results}
@@ -31,7 +39,7 @@ def test_two_workers_give_byte_identical_exrs(tmp_path):
     # each worker process opened one context and kept it for all its frames
     for w in workers:
         assert len({r.context for r in farmed.results if r.worker == w}) == 1
-    assert sorted(p.name for p in (tmp_path / "farm").iterdir()) == [f"f.{f:04d}.exr" for f in (1, 2, 3, 4)]
+    assert sorted(p.name for p in (run / "farm").iterdir()) == [f"f.{f:04d}.exr" for f in (1, 2, 3, 4)]
 
 
 def die_once(marker: str, frame: int) -> FrameResult:
@@ -84,4 +92,40 @@ def test_no_scheduler_is_a_clear_error(tmp_path):
 
     with pytest.raises(HairpassError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:1"):
         with farm.client(scheduler="tcp://127.0.0.1:1", timeout="2s"):
+            pass
+
+
+def test_a_local_farm_leaves_port_8787_alone():
+    """No dashboard unless asked: the scheduler's HTTP server takes a free loopback port, so a port 8787
+    already in use (another farm, a notebook's cluster) gives no warning."""
+    import socket
+    import warnings
+
+    taken = socket.socket()
+    try:
+        taken.bind(("127.0.0.1", 8787))
+        taken.listen(1)
+    except OSError:
+        pass  # someone else holds it: just as good
+    try:
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            with farm.client(workers=1) as c:
+                http = c.cluster.scheduler.http_server
+                assert http.port != 8787 and http.address == "127.0.0.1"
+                assert farm.dashboard_link(c) == "" or "8787" not in farm.dashboard_link(c)
+        assert not [w for w in seen if "already in use" in str(w.message)]
+    finally:
+        taken.close()
+
+
+def test_dashboard_without_bokeh_is_a_clear_error():
+    import importlib.util
+
+    from hairpass.errors import HairpassError
+
+    if importlib.util.find_spec("bokeh") is not None:
+        pytest.skip("bokeh is installed: the dashboard would start")
+    with pytest.raises(HairpassError, match="--dashboard needs the bokeh package"):
+        with farm.client(workers=1, dashboard=True):
             pass

@@ -14,21 +14,31 @@ from pathlib import Path
 
 from ..errors import RenderError
 from .cache import HairCache, default_folder
-from .frames import FrameResult, check_complete, expected_channels, output_path, render_task
+from .frames import FrameResult, check_complete, code_digest, code_files, expected_channels, output_path, render_task
 
 log = logging.getLogger("hairpass.shots")
 
 __all__ = ["render_shot", "ShotResult", "FrameResult", "HairCache", "check_complete", "expected_channels",
-           "render_task", "default_folder"]
+           "render_task", "default_folder", "code_digest", "code_files"]
 
 
 @dataclass
 class ShotResult:
-    """``results``: one per frame rendered (in frame order); ``skipped``: frames --resume found complete."""
+    """``results``: one per frame rendered (in frame order); ``skipped``: frames --resume found complete;
+    ``code``: :func:`code_digest` of this process's sources when the shot started; ``changed``: the
+    source files that changed while it rendered."""
 
     results: list[FrameResult] = field(default_factory=list)
     skipped: list = field(default_factory=list)
     seconds: float = 0.0
+    code: str = ""
+    changed: list = field(default_factory=list)
+
+    @property
+    def other_code(self) -> list[FrameResult]:
+        """Frames rendered by other code than the shot started with (a worker of another version, or
+        sources edited during the run): they need not match the others."""
+        return [r for r in self.results if r.code and self.code and r.code != self.code]
 
     @property
     def failed(self) -> list[FrameResult]:
@@ -71,12 +81,13 @@ def plan(scene, output, frames, resume: bool) -> tuple[list, list]:
 
 def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: bool = False,
                 workers: int = 0, scheduler: str | None = None, cache=True, progress: bool | None = None,
-                task=render_task) -> ShotResult:
+                dashboard: bool = False, task=render_task) -> ShotResult:
     """Render ``frames`` (None: one still) of the scene at ``scene_path`` to ``output`` (a #### pattern).
 
     resume: skip frames whose EXR is already complete (:func:`check_complete`).
     workers / scheduler: a local Dask cluster of N processes / a running scheduler's address; neither:
-    this process. cache: True (``$XDG_CACHE_HOME/hairpass/hairs``), a folder, ":memory:", or False.
+    this process. dashboard: serve a local farm's Dask dashboard (port 8787) and say where; for a
+    scheduler, say where its dashboard is. cache: True (``$XDG_CACHE_HOME/hairpass/hairs``), a folder, ":memory:", or False.
     progress: a tqdm bar on stderr (None: only when stderr is a terminal).
     Failed frames are in the result (``raise_for_failures`` turns them into an error); the others are written.
     """
@@ -85,13 +96,14 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
     from ..scene import load
 
     t0 = time.perf_counter()
+    sources = code_files()
     scene_path = str(Path(scene_path).resolve())
     scene = load(scene_path)  # a bad scene fails here, once, not on every frame
     output = str(Path(output).resolve())
     frame_list = [None] if frames is None else list(frames)
     output_path(output, frame_list[0])  # a bad pattern fails here too
     todo, skipped = plan(scene, output, frame_list, resume)
-    result = ShotResult(skipped=skipped)
+    result = ShotResult(skipped=skipped, code=code_digest(sources))
     if skipped:
         log.warning("resume: %d of %d frames already complete, rendering %d", len(skipped), len(frame_list),
                     len(todo))
@@ -115,7 +127,11 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
         if workers or scheduler:
             from . import farm
 
-            with farm.client(workers, scheduler) as c:
+            with farm.client(workers, scheduler, dashboard=dashboard) as c:
+                if dashboard:
+                    link = farm.dashboard_link(c)
+                    bar.write(f"hairpass: Dask dashboard at {link}" if link else
+                              "hairpass: this Dask cluster serves no dashboard", file=sys.stderr)
                 farm.run(c, task, jobs, on_done,
                          lambda job, msg: FrameResult(job[1], job[2], False, message=f"no worker finished it ({msg})"))
         else:
@@ -125,4 +141,13 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
         bar.close()
     result.results = [done[f] for f in todo if f in done]
     result.seconds = time.perf_counter() - t0
+    now = code_files()
+    result.changed = sorted(k for k in sources.keys() | now.keys() if sources.get(k) != now.get(k))
+    other = result.other_code
+    if other or result.changed:
+        names = ", ".join("still" if r.frame is None else str(r.frame) for r in other) or "none"
+        files = ", ".join(result.changed[:4]) + (" ..." if len(result.changed) > 4 else "")
+        log.warning("frames rendered by other hairpass code than the shot started with: %s%s; they may differ "
+                    "from the others: render them again with unchanged sources", names,
+                    f" (changed during the run: {files})" if result.changed else " (a worker of another version)")
     return result

@@ -1,4 +1,5 @@
-"""``hairpass render SCENE.toml -o out.####.exr [--frames 1-24] [--resume] [--workers N] [--scheduler URL]``."""
+"""``hairpass render SCENE.toml -o out.####.exr [--frames 1-24] [--resume] [--workers N] [--scheduler URL]
+[--dashboard]``."""
 
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ def add_arguments(p: argparse.ArgumentParser):
     farm.add_argument("--workers", type=int, default=0, metavar="N",
                       help="render on a local Dask cluster of N worker processes")
     farm.add_argument("--scheduler", metavar="tcp://HOST:8786", help="render on a running Dask cluster")
+    p.add_argument("--dashboard", action="store_true",
+                   help="serve the local farm's Dask dashboard on port 8787 (needs bokeh) and print its address")
     cache = p.add_mutually_exclusive_group()
     cache.add_argument("--cache", metavar="DIR",
                        help="interpolated-hair cache folder (default $XDG_CACHE_HOME/hairpass/hairs)")
@@ -31,6 +34,7 @@ def run(args) -> int:
     frames = parse_frames(args.frames) if args.frames else None
     cache = False if args.no_cache else (args.cache or True)
     result = render_shot(args.scene, args.output, frames, resume=args.resume, workers=args.workers,
-                         scheduler=args.scheduler, cache=cache, progress=args.progress)
+                         scheduler=args.scheduler, cache=cache, progress=args.progress,
+                         dashboard=args.dashboard)
     result.raise_for_failures()
     return 0

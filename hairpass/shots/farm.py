@@ -2,7 +2,9 @@
 
 ``--scheduler tcp://HOST:8786`` sends them to a running cluster (its workers must see the scene, its
 inputs and the output folder at the same paths: a shared file system); ``--workers N`` starts a
-``LocalCluster`` of N worker processes on loopback, one thread each. Every worker process opens one
+``LocalCluster`` of N worker processes on loopback, one thread each, with no dashboard unless asked
+(``--dashboard``: Dask's usual port 8787; without it the scheduler's HTTP server takes a free port on
+127.0.0.1, so a second farm or a test run never fights over 8787). Every worker process opens one
 EGL context the first time it renders (:func:`hairpass.gl.shared_context`) and keeps it for the rest
 of its frames. A worker that dies takes its running frame with it; the scheduler gives that frame to
 another worker (up to ``distributed.scheduler.allowed-failures`` times), and a frame that kills every
@@ -19,13 +21,31 @@ from ..errors import HairpassError
 log = logging.getLogger("hairpass.shots")
 
 
+DASHBOARD = ":8787"   # where --dashboard puts a local farm's dashboard (Dask's default)
+
+
+def dashboard_link(c) -> str:
+    """The dashboard's address of a client's cluster ("" if it has none)."""
+    try:
+        return str(c.dashboard_link or "")
+    except Exception:   # no HTTP service
+        return ""
+
+
 @contextmanager
-def client(workers: int = 0, scheduler: str | None = None, timeout: str = "20s"):
+def client(workers: int = 0, scheduler: str | None = None, timeout: str = "20s", dashboard: bool = False):
     """A ``distributed.Client`` on ``scheduler`` (given up after ``timeout``), or on a new local cluster
-    of ``workers`` processes."""
+    of ``workers`` processes; ``dashboard``: serve the local cluster's dashboard on ``DASHBOARD``
+    (needs the ``bokeh`` package)."""
     import dask
     from distributed import Client, LocalCluster
 
+    if dashboard and not scheduler:
+        import importlib.util
+
+        if importlib.util.find_spec("bokeh") is None:
+            raise HairpassError("--dashboard needs the bokeh package, which is not installed: "
+                                "pip install 'bokeh>=3.1', or leave --dashboard out")
     if scheduler:
         try:
             c = Client(scheduler, timeout=timeout)
@@ -42,8 +62,10 @@ def client(workers: int = 0, scheduler: str | None = None, timeout: str = "20s")
     # quiet workers; a worker's memory is the renderer's business, not Dask's spill heuristics
     with dask.config.set({"distributed.worker.daemon": False, "logging.distributed": "error",
                           "distributed.worker.memory.terminate": False}):
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
+        # dashboard_address=None would still bind the scheduler's HTTP server to 8787 (and warn when taken)
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=DASHBOARD if dashboard else "127.0.0.1:0",
+                               scheduler_kwargs={"dashboard": dashboard}, silence_logs=logging.ERROR)
         try:
             c = Client(cluster)
             try:

@@ -7,6 +7,7 @@ fails says why in its :class:`FrameResult`; it never raises into the loop, so th
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import os
 import socket
@@ -28,7 +29,8 @@ class FrameResult:
     frame: the frame number (None for a still); path: the EXR; ok: written and complete;
     seconds: wall time of the frame in the process that rendered it; message: why it failed;
     cached: its hairs came from the hair cache; worker: ``host:pid`` of the process; renderer: GL_RENDERER;
-    context: an id of the GL context it used (one per process: the same for all of a worker's frames).
+    context: an id of the GL context it used (one per process: the same for all of a worker's frames);
+    code: :func:`code_digest` of the sources where and when it was rendered.
     """
 
     frame: int | None
@@ -40,6 +42,27 @@ class FrameResult:
     worker: str = ""
     renderer: str = ""
     context: int = 0
+    code: str = ""
+
+
+def code_files() -> dict[str, str]:
+    """sha256 of every source that makes a frame's pixels: the ``hairpass`` package's ``.py`` files and
+    the shaders in ``glsl/`` (read at compile time, on every frame), by path."""
+    from .. import glsl
+
+    out = {}
+    for base, pattern in ((Path(__file__).resolve().parents[1], "*.py"), (glsl.shader_dir(), "*.glsl")):
+        for p in sorted(base.rglob(pattern)):
+            out[f"{base.name}/{p.relative_to(base).as_posix()}"] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
+def code_digest(files: dict[str, str] | None = None) -> str:
+    """One short digest of :func:`code_files`: two frames with the same inputs and the same digest have
+    the same bytes; a farm worker with another digest runs other code (another version, or files edited
+    since the shot started)."""
+    files = code_files() if files is None else files
+    return hashlib.sha256(repr(sorted(files.items())).encode()).hexdigest()[:16]
 
 
 def output_path(output, frame) -> Path:
@@ -120,7 +143,9 @@ def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder:
     worker = f"{socket.gethostname()}:{os.getpid()}"
     cached = False
     ctx = None
+    code = ""
     try:
+        code = code_digest()
         scene = _scene(scene_path)
         ctx = gl.shared_context()
         hairs = None
@@ -129,12 +154,12 @@ def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder:
         render.write_frame(scene, frame, out_path, ctx=ctx, hairs=hairs)
     except HairpassError as e:
         return FrameResult(frame, out_path, False, time.perf_counter() - t0, str(e), cached, worker,
-                           gl.renderer(ctx) if ctx else "")
+                           gl.renderer(ctx) if ctx else "", code=code)
     except Exception as e:  # a bug, not bad input: keep the place it happened
         where = traceback.extract_tb(e.__traceback__)[-1]
         msg = f"{type(e).__name__}: {e} (at {Path(where.filename).name}:{where.lineno})"
         log.debug("frame %s", frame, exc_info=True)
         return FrameResult(frame, out_path, False, time.perf_counter() - t0, msg, cached, worker,
-                           gl.renderer(ctx) if ctx else "")
+                           gl.renderer(ctx) if ctx else "", code=code)
     return FrameResult(frame, out_path, True, time.perf_counter() - t0, "", cached, worker, gl.renderer(ctx),
-                       id(ctx))
+                       id(ctx), code)
