@@ -5,6 +5,8 @@
 It runs the tutorial exactly as written — your own OBJ (here a torus made by this script), groomed,
 animated over 4 frames, rendered, composited with the Shake preset, reviewed — through the
 ``hairpass`` command, then keeps the contact sheet, a screenshot of the review page and the comp.
+The contact sheet and the screenshot are of a "dailies" folder holding two shots, the passes of frames
+1-2 (``torus.000N.exr``) and their composite (``torus_comp.000N.exr``), as the demo's folder does.
 """
 
 from __future__ import annotations
@@ -100,9 +102,15 @@ def main():
     sh(HAIRPASS, "comp", "--preset", "shake", "-i", "passes/torus.####.exr", "-o", "comp/comp.####.exr",
        "--frames", "1-4", "--png", "comp/comp.####.png", "--no-progress", cwd=work)
     sh(HAIRPASS, "review", "passes", "--max-width", "480", cwd=work)
-    shutil.copy(work / "passes" / "review_contact.png", HERE / "shots_contact.png")
+    dailies = work / "dailies"
+    dailies.mkdir(exist_ok=True)
+    for f in (1, 2):
+        shutil.copy(work / "passes" / f"torus.{f:04d}.exr", dailies / f"torus.{f:04d}.exr")
+        shutil.copy(work / "comp" / f"comp.{f:04d}.exr", dailies / f"torus_comp.{f:04d}.exr")
+    sh(HAIRPASS, "review", "dailies", "--max-width", "480", "--thumb-width", "160", cwd=work)
+    shutil.copy(dailies / "review_contact.png", HERE / "shots_contact.png")
     shutil.copy(work / "comp" / "comp.0001.png", HERE / "shots_tutorial_comp.png")
-    screenshot(work / "passes" / "review.html", HERE / "shots_review.png")
+    screenshot(dailies / "review.html", HERE / "shots_review.png")
     print("pictures in", HERE, "; work files in", work)
 
 
@@ -112,9 +120,11 @@ def screenshot(html: Path, out: Path):
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path="/usr/bin/chromium",
                               args=["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"])
-        page = b.new_page(viewport={"width": 1100, "height": 760})
+        page = b.new_page(viewport={"width": 980, "height": 900})   # the viewer at 1:1, the passes below it
         page.goto(html.as_uri())
         page.wait_for_function("document.body.dataset.drawn === '0:0:0'")
+        page.click(".pass[data-name='shadow_key']")   # a pass other than the beauty, its thumbnail marked
+        page.wait_for_function("document.body.dataset.drawn === '0:8:0'")
         page.mouse.move(300, 250)
         page.wait_for_timeout(200)
         page.screenshot(path=str(out))
