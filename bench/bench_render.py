@@ -25,7 +25,7 @@ from hairpass.model import Hairs
 from hairpass.render import RenderSettings, render_frame
 from hairpass.render import ribbons
 from hairpass.render.camera import make_view
-from hairpass.render.frame import _shading
+from hairpass.shading import shading_from_scene
 from hairpass.render.gpu import default_framebuffer, set_shading, set_uniform
 
 
@@ -79,7 +79,7 @@ def plain_msaa(ctx, scene, hairs, samples=8, chunk=262144):
                         ("hp_focal_px", view.focal_px), ("hp_min_width_px", 1e-6), ("hp_depth_bias", 0.0),
                         ("hp_hairs", 0), ("hp_tile_ndc", (-1.0, -1.0, 1.0, 1.0))):
         set_uniform(prog, name, value)
-    set_shading(prog, scene, _shading(scene), None, 1)
+    set_shading(prog, scene, shading_from_scene(scene), None, 1)
     img = np.zeros((H, W, 4), np.float32)
     for k in range(passes):
         jitter = np.eye(4)   # shift the picture by a fraction of a pixel (in NDC: 2 / size per pixel)

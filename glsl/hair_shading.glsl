@@ -67,7 +67,12 @@ uniform vec3 hp_eye_position;      // the camera, world space
 #define HP_MAP_KS 2
 #define HP_MAP_SHIFT 4
 #define HP_MAP_DIFFUSE 8
+#ifdef HP_MAP_FLAGS
+// fixed when the program is compiled (the renderer does): absent maps' lookups are compiled out
+#define hp_map_flags HP_MAP_FLAGS
+#else
 uniform int hp_map_flags;
+#endif
 uniform sampler2D hp_colour_map;
 uniform sampler2D hp_ks_map;
 uniform sampler2D hp_shift_map;

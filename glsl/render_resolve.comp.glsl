@@ -10,8 +10,15 @@
 // min_transmittance, default 1e-3; 0 blends every one) add less than that to any pass and are skipped.
 //
 // Order: the key (distance bits, hair id, node) is a total order that does not depend on the order
-// the rasteriser appended the fragments. Lists longer than HP_BATCH are done in several passes,
-// each taking the HP_BATCH nearest keys after the last one blended: any depth complexity, no drop.
+// the rasteriser appended the fragments. Lists longer than HP_KEYS are done in several passes,
+// each taking the HP_KEYS nearest keys after the last one blended: any depth complexity, no drop.
+//
+// Speed (llvmpipe runs 8 invocations in the lanes of one SIMD register and executes every branch a
+// lane takes for all 8, masked): the sorted keys live in registers, i.e. every index into them is a
+// constant after the macros below unroll the loops (a local array indexed dynamically is scratch
+// memory there, read and written lane by lane, which cost more than all the shading); lights
+// without a shadow map (HP_SHADOWED, a bit per light) skip the shadow lookup at compile time, and
+// absent shading maps are compiled out (HP_MAP_FLAGS, hair_shading.glsl).
 layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "render_hair.glsl"
@@ -36,9 +43,47 @@ uniform float hp_min_transmittance;   // stop once less than this much light get
 #define HP_C_LIGHT 18     // + 7 l: diffuse rgb, specular rgb, shadow
 #define HP_CHANNELS (18 + 7 * HP_NLIGHTS)
 
-bool hp_key_less(uvec3 a, uvec3 b) {
-    return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
-}
+#ifndef HP_SHADOWED
+#define HP_SHADOWED 0xFFFF   // a bit per light that has a shadow map
+#endif
+
+// keys sorted per pass: [render] batch rounded up to a multiple of 8 (the unrolled groups below);
+// one more slot, always empty, so that the shift below reads a constant index in range
+#define HP_KEYS (((HP_BATCH + 7) / 8) * 8)
+#define HP_EMPTY 0xFFFFFFFFu
+
+// the key (d, h, n) takes slot i if it is smaller than the key there, which moves on in its stead
+#define HP_INSERT(i) { \
+    bool lt = d < kd[i] || (d == kd[i] && (h < kh[i] || (h == kh[i] && n < kn[i]))); \
+    uint td = kd[i], th = kh[i], tn = kn[i]; \
+    kd[i] = lt ? d : td; kh[i] = lt ? h : th; kn[i] = lt ? n : tn; \
+    d = lt ? td : d; h = lt ? th : h; n = lt ? tn : n; }
+#define HP_INSERT8(i) HP_INSERT(i) HP_INSERT(i + 1) HP_INSERT(i + 2) HP_INSERT(i + 3) \
+    HP_INSERT(i + 4) HP_INSERT(i + 5) HP_INSERT(i + 6) HP_INSERT(i + 7)
+#define HP_SHIFT8(i) kn[i] = kn[i + 1]; kn[i + 1] = kn[i + 2]; kn[i + 2] = kn[i + 3]; kn[i + 3] = kn[i + 4]; \
+    kn[i + 4] = kn[i + 5]; kn[i + 5] = kn[i + 6]; kn[i + 6] = kn[i + 7]; kn[i + 7] = kn[i + 8];
+#define HP_CLEAR8(i) kd[i] = kd[i + 1] = kd[i + 2] = kd[i + 3] = kd[i + 4] = kd[i + 5] = kd[i + 6] = kd[i + 7] = HP_EMPTY; \
+    kh[i] = kh[i + 1] = kh[i + 2] = kh[i + 3] = kh[i + 4] = kh[i + 5] = kh[i + 6] = kh[i + 7] = HP_EMPTY; \
+    kn[i] = kn[i + 1] = kn[i + 2] = kn[i + 3] = kn[i + 4] = kn[i + 5] = kn[i + 6] = kn[i + 7] = HP_EMPTY;
+
+// HP_EACH8(M): M(0), M(8), ... up to HP_KEYS
+#if HP_KEYS > 56
+#define HP_EACH8(M) M(0) M(8) M(16) M(24) M(32) M(40) M(48) M(56)
+#elif HP_KEYS > 48
+#define HP_EACH8(M) M(0) M(8) M(16) M(24) M(32) M(40) M(48)
+#elif HP_KEYS > 40
+#define HP_EACH8(M) M(0) M(8) M(16) M(24) M(32) M(40)
+#elif HP_KEYS > 32
+#define HP_EACH8(M) M(0) M(8) M(16) M(24) M(32)
+#elif HP_KEYS > 24
+#define HP_EACH8(M) M(0) M(8) M(16) M(24)
+#elif HP_KEYS > 16
+#define HP_EACH8(M) M(0) M(8) M(16)
+#elif HP_KEYS > 8
+#define HP_EACH8(M) M(0) M(8)
+#else
+#define HP_EACH8(M) M(0)
+#endif
 
 void main() {
     ivec2 q = ivec2(gl_GlobalInvocationID.xy);
@@ -60,49 +105,41 @@ void main() {
     float trans = 1.0;
     bool have_depth = false;
 
-    // keys as three parallel arrays (distance bits, hair, node + 1)
-    uint kd[HP_BATCH], kh[HP_BATCH], kn[HP_BATCH];
-    uvec3 last = uvec3(0u);
+    // keys as three parallel arrays (distance bits, hair, node + 1), nearest first
+    uint kd[HP_KEYS + 1], kh[HP_KEYS + 1], kn[HP_KEYS + 1];
+    uint ld = 0u, lh = 0u, ln = 0u;   // the last key of the previous pass
     bool first = true;
     while (head != 0u && trans > hp_min_transmittance) {
-        // the HP_BATCH smallest keys after `last`, sorted (insertion into a bounded sorted array)
+        // the HP_KEYS smallest keys after the last one, sorted
+        HP_EACH8(HP_CLEAR8)
+        kd[HP_KEYS] = HP_EMPTY; kh[HP_KEYS] = HP_EMPTY; kn[HP_KEYS] = HP_EMPTY;
         int count = 0;
-        for (uint n = head; n != 0u;) {
-            uvec4 node = hp_nodes[n - 1u];
-            uvec3 k = uvec3(node.x, node.y, n);
-            n = node.w;
-            if (!first && !hp_key_less(last, k)) continue;
-            int j;
-            if (count < HP_BATCH) {
-                j = count;
-                count += 1;
-            } else if (hp_key_less(k, uvec3(kd[HP_BATCH - 1], kh[HP_BATCH - 1], kn[HP_BATCH - 1]))) {
-                j = HP_BATCH - 1;
-            } else {
-                continue;
-            }
-            while (j > 0 && hp_key_less(k, uvec3(kd[j - 1], kh[j - 1], kn[j - 1]))) {
-                kd[j] = kd[j - 1];
-                kh[j] = kh[j - 1];
-                kn[j] = kn[j - 1];
-                j -= 1;
-            }
-            kd[j] = k.x;
-            kh[j] = k.y;
-            kn[j] = k.z;
+        for (uint next = head; next != 0u;) {
+            uvec4 node = hp_nodes[next - 1u];
+            uint d = node.x, h = node.y, n = next;
+            next = node.w;
+            if (!first && !(ld < d || (ld == d && (lh < h || (lh == h && ln < n))))) continue;
+            count += 1;
+            HP_EACH8(HP_INSERT8)
         }
-        for (int i = 0; i < count && trans > hp_min_transmittance; ++i) {
-            uvec4 node = hp_nodes[kn[i] - 1u];
+        bool full = count >= HP_KEYS;
+        if (full) {
+            ld = kd[HP_KEYS - 1]; lh = kh[HP_KEYS - 1]; ln = kn[HP_KEYS - 1];
+        }
+        for (count = min(count, HP_KEYS); count > 0 && trans > hp_min_transmittance; --count) {
+            uint n = kn[0];
+            HP_EACH8(HP_SHIFT8)
+            uvec4 node = hp_nodes[n - 1u];
             vec2 va = unpackUnorm2x16(node.z);
             float w = va.y * trans;
             trans *= 1.0 - va.y;
             if (w <= 0.0) continue;
             float v = va.x;
-            HpHair h = hp_fetch_hair(node.y);
-            vec3 P = hp_bezier(h.P, v);
-            vec3 T = hp_bezier_tangent(h.P, v);
-            HairSample s = hp_hair_sample(P, T, v, h.surface_normal, h.surface_uv, h.rand,
-                                          h.root_colour, h.tip_colour);
+            HpHair hair = hp_fetch_hair(node.y);
+            vec3 P = hp_bezier(hair.P, v);
+            vec3 T = hp_bezier_tangent(hair.P, v);
+            HairSample s = hp_hair_sample(P, T, v, hair.surface_normal, hair.surface_uv, hair.rand,
+                                          hair.root_colour, hair.tip_colour);
             vec3 col = hp_hair_colour(s);
             if (!have_depth) {
                 depth = uintBitsToFloat(node.x);
@@ -112,20 +149,23 @@ void main() {
             colour_sum += w * col;
             tangent_sum += w * T;
             position_sum += w * P;
-            normal_sum += w * h.surface_normal;
+            normal_sum += w * hair.surface_normal;
             v_sum += w * v;
             for (int l = 0; l < HP_NLIGHTS; ++l) {
-                vec3 d, sp;
-                hp_shade_hair_coloured(s, col, l, d, sp);
-                float V = hp_visibility(l, P, true);
-                beauty.rgb += w * (d * col + sp) * V;
-                diffuse_sum[l] += w * d;
+                vec3 dif, sp;
+                hp_shade_hair_coloured(s, col, l, dif, sp);
+#if HP_SHADOWED == 0
+                float V = 1.0;
+#else
+                float V = ((HP_SHADOWED >> l) & 1) != 0 ? hp_visibility(l, P, true) : 1.0;
+#endif
+                beauty.rgb += w * (dif * col + sp) * V;
+                diffuse_sum[l] += w * dif;
                 specular_sum[l] += w * sp;
                 shadow_sum[l] += w * (1.0 - V);
             }
         }
-        if (count < HP_BATCH) break;
-        last = uvec3(kd[HP_BATCH - 1], kh[HP_BATCH - 1], kn[HP_BATCH - 1]);
+        if (!full) break;
         first = false;
     }
 

@@ -58,7 +58,7 @@ void main() {
         vec4 c = hp_view_proj * vec4(h.P[k], 1.0);
         if (c.w <= 1e-6) return;   // behind the eye: not drawn (hair must not cross the camera plane)
         vec2 s = c.xy / c.w;
-            vec2 pad = (0.5 * max(wmax * hp_focal_px / c.w, hp_min_width_px) + 1.0) * px_ndc;
+        vec2 pad = (0.5 * max(wmax * hp_focal_px / c.w, hp_min_width_px) + 1.0) * px_ndc;
         lo = min(lo, s - pad);
         hi = max(hi, s + pad);
     }
@@ -76,12 +76,20 @@ void main() {
     int n = clamp(int(ceil(len_px / HP_SEGMENT_PX)), 1, HP_MAX_SEGMENTS);
 
     float focal_px = hp_focal_px;
-    // first the centre line: screen position, projected tangent, widths, depth
-    vec2 scr[HP_MAX_SEGMENTS + 1];
-    vec2 perp[HP_MAX_SEGMENTS + 1];
-    vec4 clip[HP_MAX_SEGMENTS + 1];
-    float along[HP_MAX_SEGMENTS + 1];
+    // the projected length first (the ends' distances need it), then each point again to emit it:
+    // recomputing a point is cheaper than keeping them in local arrays, which llvmpipe indexes
+    // lane by lane in memory
+    float total = 0.0;
+    vec2 prev_scr = vec2(0.0);
+    for (int i = 0; i <= n; ++i) {
+        vec4 c = hp_view_proj * vec4(hp_bezier(h.P, float(i) / float(n)), 1.0);
+        vec2 sc = (c.xy / c.w * 0.5 + 0.5) * hp_resolution;
+        if (i > 0) total += length(sc - prev_scr);
+        prev_scr = sc;
+    }
+
     vec2 last_perp = vec2(1.0, 0.0);
+    float along = 0.0;
     for (int i = 0; i <= n; ++i) {
         float t = float(i) / float(n);
         vec3 P = hp_bezier(h.P, t);
@@ -90,26 +98,20 @@ void main() {
         // d(pixels)/dt of the projection, exact
         vec2 ds = (dc.xy * c.w - c.xy * dc.w) / (c.w * c.w) * (0.5 * hp_resolution);
         if (dot(ds, ds) > 1e-12) last_perp = normalize(vec2(-ds.y, ds.x));   // else: hair toward the eye
-        perp[i] = last_perp;
-        clip[i] = c;
-        scr[i] = (c.xy / c.w * 0.5 + 0.5) * hp_resolution;
-        along[i] = i == 0 ? 0.0 : along[i - 1] + length(scr[i] - scr[i - 1]);
-    }
-    float total = along[n];
+        vec2 perp = last_perp;
+        vec2 scr = (c.xy / c.w * 0.5 + 0.5) * hp_resolution;
+        if (i > 0) along += length(scr - prev_scr);
+        prev_scr = scr;
 
-    for (int i = 0; i <= n; ++i) {
-        float t = float(i) / float(n);
-        vec3 P = hp_bezier(h.P, t);
-        vec4 c = clip[i];
         float w = mix(h.width.x, h.width.y, t);
         float w_px = w * focal_px / c.w;
         float drawn = max(w_px, hp_min_width_px);
         float reduce = drawn > 0.0 ? w_px / drawn : 0.0;
         float opacity = mix(h.opacity.x, h.opacity.y, t);
         // the pixel's square reaches (|n.x| + |n.y|) / 2 px (<= HP_FOOTPRINT) from its centre along n
-        float reach = min(0.5 * (abs(perp[i].x) + abs(perp[i].y)) + 1e-3, HP_FOOTPRINT);
+        float reach = min(0.5 * (abs(perp.x) + abs(perp.y)) + 1e-3, HP_FOOTPRINT);
         float extent = 0.5 * drawn + reach;
-        vec2 tang = vec2(perp[i].y, -perp[i].x);
+        vec2 tang = vec2(perp.y, -perp.x);
         float cap = i == 0 ? -reach : (i == n ? reach : 0.0);   // ends lengthened too
 
         // the front of the hair's cylinder: depth biased toward the eye
@@ -120,12 +122,12 @@ void main() {
         float z = cd.z / cd.w * c.w;   // biased NDC depth, at the centre line's w
 
         for (int side = -1; side <= 1; side += 2) {
-            vec2 px = scr[i] + perp[i] * (float(side) * extent) + tang * cap;
+            vec2 px = scr + perp * (float(side) * extent) + tang * cap;
             g_hair = id;
             g_v = t;
             g_across = float(side) * extent;
-            g_along = vec2(along[i] + cap, total - along[i] - cap);
-            g_perp = perp[i];
+            g_along = vec2(along + cap, total - along - cap);
+            g_perp = perp;
             g_half = 0.5 * drawn;
             g_alpha = opacity * reduce;
             g_dist = dist;

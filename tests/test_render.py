@@ -112,20 +112,30 @@ def test_shuffled_hair_order_changes_no_pixel(gl):
         assert np.array_equal(a.layers[name], c.layers[name]), name
 
 
-def test_tiles_split_on_overflow_and_deep_lists_give_the_same_pixels(gl):
+def test_tiles_split_on_overflow_and_deep_lists_give_the_same_pixels(gl, monkeypatch):
+    from hairpass.render import ribbons
+
     sc = make_scene(lights=1)
     hairs = random_hairs(300, seed=5)
-    st_full, st_small = {}, {}
+    st_full, st_small, st_redo = {}, {}, {}
     full = render_frame(sc, ctx=gl, hairs=hairs, stats=st_full)
-    # a pool of 2048 fragments cannot hold the frame's ~13,000: tiles are split and redone; and a
-    # resolve that sorts 2 fragments a pass walks deep lists in many passes
-    small = render_frame(sc, ctx=gl, hairs=hairs, stats=st_small,
-                         settings=replace(RenderSettings(), pool_mb=2048 * 16 / 2 ** 20, batch=2))
-    assert st_full["tiles_redone"] == 0 and st_small["tiles_redone"] > 0
+    # a pool of 2048 fragments cannot hold the frame's ~13,000: the tiles are planned from the host's
+    # estimate so that none overflows; and a resolve that sorts few fragments a pass walks deep lists
+    # in many passes
+    small_settings = replace(RenderSettings(), pool_mb=2048 * 16 / 2 ** 20, batch=2)
+    small = render_frame(sc, ctx=gl, hairs=hairs, stats=st_small, settings=small_settings)
+    assert st_full["tiles_redone"] == 0 and st_small["tiles"] > 1 and st_small["tiles_redone"] == 0
+    assert st_small["estimated_fragments"] == pytest.approx(st_full["fragments"], rel=0.1)
+    # an estimate far too low (none at all): the tiles overflow, are split and rendered again
+    real = ribbons.footprint
+    monkeypatch.setattr(ribbons, "footprint", lambda *a, **k: (real(*a, **k)[0], np.zeros(len(hairs), np.float32)))
+    redo = render_frame(sc, ctx=gl, hairs=hairs, stats=st_redo, settings=small_settings)
+    assert st_redo["tiles_redone"] > 0
     assert st_full["fragments"] > st_small["capacity"]
-    assert st_small["fragments"] == st_full["fragments"]   # every fragment resolved, none dropped
-    for name in full.layers:
-        assert np.abs(full.layers[name] - small.layers[name]).max() <= 1e-5, name
+    for st, img in ((st_small, small), (st_redo, redo)):
+        assert st["fragments"] == st_full["fragments"]   # every fragment resolved, none dropped
+        for name in full.layers:
+            assert np.abs(full.layers[name] - img.layers[name]).max() <= 1e-5, name
 
 
 def plane(z, x0=-1.5, x1=0.0, y0=-1.5, y1=1.5) -> Mesh:

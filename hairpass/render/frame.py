@@ -31,10 +31,10 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
     if given, is filled with timings and tile statistics.
     """
     from .. import shadow
-    from ..shading import ShadingMaps
+    from ..shading import ShadingMaps, shading_from_scene
 
     settings = settings or RenderSettings.from_scene(scene)
-    shading = _shading(scene)
+    shading = shading_from_scene(scene)
     t0 = time.perf_counter()
     if hairs is None:
         hairs = sources.load_hairs(scene, frame)
@@ -70,14 +70,17 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
             block = oit.max_block(ctx)
             capacity = max(1, min(int(settings.pool_mb * (1 << 20)), block) // oit.NODE_BYTES)
             max_pixels = max(1, block // (4 * n_ch))
-            tiles = oit.plan_tiles(W, H, max_pixels, settings.tile)
+            bounds, frags = ribbons.footprint(hairs, view, settings.min_width)
+            estimate = oit.FragmentEstimate(W, H, bounds, frags)
+            tiles = oit.plan_tiles_estimated(W, H, max_pixels, capacity, estimate, settings.tile)
             max_tile = max(t[2] * t[3] for t in tiles)
 
             texture = ribbons.HairTexture(ctx, hairs, settings.chunk)
             objects.append(texture)
             rib = ribbons.RibbonPass(ctx, settings, texture.per_row)
             objects.append(rib)
-            res = oit.ResolvePass(ctx, len(scene.lights), n_ch, texture.per_row, settings.batch, max_tile)
+            res = oit.ResolvePass(ctx, len(scene.lights), n_ch, texture.per_row, settings.batch, max_tile,
+                                  shadowed=_shadowed(shadows), map_flags=maps.flags)
             objects.append(res)
             lists = oit.FragmentLists(ctx, max_tile, capacity)
             objects.append(lists)
@@ -87,7 +90,7 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
             texture.use(HAIR_UNIT)
             rib.set_view(view, HAIR_UNIT)
             if len(tiles) > 1 or len(hairs) > settings.chunk:
-                rib.cull_with(ribbons.screen_bounds(hairs, view, settings.min_width))
+                rib.cull_with(bounds)
             set_uniform(res.program, "hp_hairs", HAIR_UNIT)
             set_uniform(res.program, "hp_min_transmittance", float(settings.min_transmittance))
             shadows.bind(res.program, set_shading(res.program, scene, shading, maps, HAIR_UNIT + 1))
@@ -116,21 +119,19 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
         stats.update(load_s=t_load - t0, skin_s=t_skin - t_load, hair_s=t_hair - t_skin,
                      total_s=t_hair - t0, tiles=tstats.tiles, tiles_redone=tstats.redone,
                      fragments=tstats.fragments, max_tile_fragments=tstats.max_fragments,
-                     capacity=capacity, renderer=renderer)
+                     estimated_fragments=estimate.total, capacity=capacity, renderer=renderer)
     log.info("frame %s: %d hairs, %d tiles (%d redone), %d fragments, %.2f s (%s)", frame, len(hairs),
              tstats.tiles, tstats.redone, tstats.fragments, t_hair - t0, renderer)
     return exr.Image(layers, meta)
 
 
-def _shading(scene):
-    """The scene's [shading] parameters. (The loaded section holds None for absent maps, which
-    shading_from_table's own type check refuses, so only the keys with values are passed on.)"""
-    from pathlib import Path
-
-    from ..shading import shading_from_table
-
-    table = {k: v for k, v in (scene.sections.get("shading") or {}).items() if v is not None}
-    return shading_from_table(table, Path(scene.path).parent if scene.path else None)
+def _shadowed(shadows) -> int:
+    """A bit per light that has a shadow map (the resolve compiles the others' lookup out)."""
+    lights = getattr(shadows, "lights", None)
+    if lights is None:
+        return 0xFFFF
+    return sum(1 << i for i, m in enumerate(lights) if getattr(m, "index", 1) is not None
+               and getattr(m, "mode", "") != "none")
 
 
 def write_frame(scene, frame, path, ctx=None, **kw):

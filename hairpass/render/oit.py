@@ -1,7 +1,8 @@
 """Order-independent transparency: per-pixel fragment lists, rendered and resolved tile by tile.
 
-Memory is bounded: a tile's fragments go into a pool of ``capacity`` 16-byte nodes; a tile whose
-fragment count (counted even past the end) exceeds it is split in four and rendered again, so no
+Memory is bounded: a tile's fragments go into a pool of ``capacity`` 16-byte nodes. The tiles are
+planned from the host's estimate of each hair's fragments so that none should overflow; one whose
+fragment count (counted even past the end) still exceeds the pool is split and rendered again, so no
 fragment is ever dropped. The resolve (``glsl/render_resolve.comp.glsl``) sorts and blends each
 pixel's list into the channels of :mod:`hairpass.render.passes`.
 """
@@ -44,6 +45,78 @@ def plan_tiles(W: int, H: int, max_pixels: int, max_side: int = 0) -> list[tuple
         else:
             th = (th + 1) // 2
     return [(x, y, min(tw, W - x), min(th, H - y)) for y in range(0, H, th) for x in range(0, W, tw)]
+
+
+class FragmentEstimate:
+    """Where the fragments will be, from the host's per-hair estimates: a summed-area table over
+    ``cell`` x ``cell`` pixel cells (each hair's estimate in the cell of its bounds' centre),
+    interpolated bilinearly within a cell (as if the fragments spread evenly over it)."""
+
+    def __init__(self, W: int, H: int, bounds: np.ndarray, frags: np.ndarray, cell: int = 16):
+        self.cell = cell
+        nx, ny = -(-W // cell), -(-H // cell)
+        keep = (bounds[:, 0] <= bounds[:, 2]) & (bounds[:, 2] > 0) & (bounds[:, 3] > 0) \
+            & (bounds[:, 0] < W) & (bounds[:, 1] < H)
+        b = bounds[keep]
+        cx = np.clip(((b[:, 0] + b[:, 2]) * (0.5 / cell)).astype(np.int64), 0, nx - 1)
+        cy = np.clip(((b[:, 1] + b[:, 3]) * (0.5 / cell)).astype(np.int64), 0, ny - 1)
+        grid = np.bincount(cy * nx + cx, weights=frags[keep], minlength=nx * ny).reshape(ny, nx)
+        self.sat = np.zeros((ny + 1, nx + 1))
+        self.sat[1:, 1:] = grid.cumsum(0).cumsum(1)
+        self.total = float(self.sat[-1, -1])
+
+    def below(self, x, y):
+        """Estimated fragments in [0, x) x [0, y) (pixels; arrays broadcast)."""
+        gx, gy = np.asarray(x, float) / self.cell, np.asarray(y, float) / self.cell
+        ny, nx = self.sat.shape[0] - 1, self.sat.shape[1] - 1
+        gx, gy = np.clip(gx, 0, nx), np.clip(gy, 0, ny)
+        i, j = np.minimum(gx.astype(int), nx - 1), np.minimum(gy.astype(int), ny - 1)
+        fx, fy = gx - i, gy - j
+        s = self.sat
+        return ((s[j, i] * (1 - fx) + s[j, i + 1] * fx) * (1 - fy)
+                + (s[j + 1, i] * (1 - fx) + s[j + 1, i + 1] * fx) * fy)
+
+    def within(self, tile) -> float:
+        x, y, w, h = tile
+        b = self.below
+        return float(b(x + w, y + h) - b(x, y + h) - b(x + w, y) + b(x, y))
+
+
+def plan_tiles_estimated(W: int, H: int, max_pixels: int, capacity: int, estimate: FragmentEstimate,
+                         max_side: int = 0, margin: float = 1.15) -> list[tuple[int, int, int, int]]:
+    """Tiles covering W x H, each at most ``max_pixels`` (and ``max_side``) and, by ``estimate``, at
+    most ``capacity / margin`` fragments: cut along the longer side where the estimated fragments
+    divide evenly, so that no tile should overflow and be rendered again (one that does still is)."""
+    budget = capacity / margin
+    out = []
+    todo = plan_tiles(W, H, W * H, max_side)
+    while todo:
+        x, y, w, h = tile = todo.pop()
+        e = estimate.within(tile)
+        k = max(int(np.ceil(e / budget)), int(np.ceil(w * h / max_pixels)), 1)
+        if k == 1 or (w == 1 and h == 1):
+            out.append(tile)
+            continue
+        along_x = w >= h
+        n = w if along_x else h
+        k = min(k, n)
+        pos = np.arange(n + 1)
+        if along_x:
+            cum = estimate.below(x + pos, y + h) - estimate.below(x + pos, y)
+        else:
+            cum = estimate.below(x + w, y + pos) - estimate.below(x, y + pos)
+        cum = cum - cum[0]
+        if cum[-1] > 0 and e > budget:
+            cuts = np.searchsorted(cum, cum[-1] * np.arange(1, k) / k)
+        else:
+            cuts = np.arange(1, k) * n // k
+        cuts = np.unique(np.clip(cuts, 1, n - 1))
+        if not len(cuts):
+            cuts = np.array([n // 2])
+        edges = [0, *cuts.tolist(), n]
+        for a, b in zip(edges[:-1], edges[1:]):
+            todo.append((x + a, y, b - a, h) if along_x else (x, y + a, w, b - a))
+    return sorted(out, key=lambda t: (t[1], t[0]))
 
 
 def split(tile, pieces: int = 4):
@@ -94,23 +167,31 @@ class FragmentLists:
 class ResolvePass:
     """The compute shader that turns a tile's lists into its output channels."""
 
-    def __init__(self, ctx, n_lights: int, channels: int, per_row: int, batch: int, max_pixels: int):
+    def __init__(self, ctx, n_lights: int, channels: int, per_row: int, batch: int, max_pixels: int,
+                 shadowed: int = 0xFFFF, map_flags: int | None = None):
+        """``shadowed``: a bit per light that has a shadow map (the others skip the lookup);
+        ``map_flags``: the shading maps bound (ShadingMaps.flags), compiled in; None: a uniform."""
         self.ctx = ctx
         self.channels = channels
-        self.program = glsl.compute(ctx, "render_resolve.comp.glsl", defines={
-            "HP_NLIGHTS": n_lights, "HP_NLIGHTS_ARRAY": max(1, n_lights), "HP_BATCH": batch,
-            "HP_HAIRS_PER_ROW": per_row})
+        defines = {"HP_NLIGHTS": n_lights, "HP_NLIGHTS_ARRAY": max(1, n_lights), "HP_BATCH": batch,
+                   "HP_HAIRS_PER_ROW": per_row, "HP_SHADOWED": int(shadowed)}
+        if map_flags is not None:
+            defines["HP_MAP_FLAGS"] = int(map_flags)
+        self.program = glsl.compute(ctx, "render_resolve.comp.glsl", defines=defines)
         self.out = ctx.buffer(reserve=max_pixels * channels * 4)
 
-    def run(self, tile) -> np.ndarray:
-        """(h, w, channels) float32 of the tile (GL orientation: row 0 at the bottom)."""
+    def run(self, tile, into: np.ndarray | None = None) -> np.ndarray:
+        """(h, w, channels) float32 of the tile (GL orientation: row 0 at the bottom), read into
+        ``into`` (a C-contiguous array of that shape) if given."""
         x, y, w, h = tile
         set_uniform(self.program, "hp_tile", (x, y, w, h))
         self.out.bind_to_storage_buffer(3)
         self.program.run((w + 7) // 8, (h + 7) // 8, 1)
         self.ctx.memory_barrier()
-        data = np.frombuffer(self.out.read(size=w * h * self.channels * 4), np.float32)
-        return data.reshape(h, w, self.channels)
+        if into is None:
+            into = np.empty((h, w, self.channels), np.float32)
+        self.out.read_into(into, size=w * h * self.channels * 4)
+        return into
 
     def release(self):
         self.out.release()
@@ -143,7 +224,10 @@ def render_tiles(ctx, fbo, ribbons, lists: FragmentLists, resolve: ResolvePass, 
             stats.redone += 1
             todo.extend(reversed(parts))
             continue
-        out[y:y + h, x:x + w] = resolve.run(tile)
+        if w == W:   # a band the full width: read straight into the frame
+            resolve.run(tile, out[y:y + h])
+        else:
+            out[y:y + h, x:x + w] = resolve.run(tile)
         stats.tiles += 1
         stats.fragments += n
         stats.max_fragments = max(stats.max_fragments, n)

@@ -70,27 +70,54 @@ class HairTexture:
         self.texture.release()
 
 
-def screen_bounds(hairs: Hairs, view, min_width: float, chunk: int = 262144) -> np.ndarray:
-    """(H, 4) float32 x0, y0, x1, y1 GL pixels (y up) that bound each hair's ribbon (the control
-    points' hull, padded by the widest drawn width and the pixel filter); empty (x0 > x1) for hairs
-    the geometry shader culls (a control point behind the eye)."""
-    out = np.empty((len(hairs), 4), np.float32)
-    M = view.view_proj.astype(np.float64)
+# the mean distance a pixel's square reaches from its centre across a ribbon, (|n.x| + |n.y|) / 2
+# averaged over directions (2 / pi), pixels: the ribbon is drawn that much wider on each side
+MEAN_REACH = 2.0 / np.pi
+
+
+def footprint(hairs: Hairs, view, min_width: float, chunk: int = 262144) -> tuple[np.ndarray, np.ndarray]:
+    """Each hair's place on screen, from its control points on the host (float32, like the GPU):
+
+    * (H, 4) x0, y0, x1, y1 GL pixels (y up) that bound its ribbon (the control points' hull, padded
+      by the widest drawn width and the pixel filter); empty (x0 > x1) for hairs the geometry shader
+      culls (a control point behind the eye);
+    * (H,) an estimate of the fragments it makes: the area of its drawn ribbon,
+      (L + 2 r)(d + 2 r) with L the projected control polygon's length (>= the curve's), d the mean
+      drawn width (at least ``min_width``) and r = 2 / pi the mean reach of a pixel's square.
+    """
+    bounds = np.empty((len(hairs), 4), np.float32)
+    frags = np.empty(len(hairs), np.float32)
+    M = view.view_proj.astype(np.float32)
     W, H = view.resolution
+    half = (np.float32(0.5 * W), np.float32(0.5 * H))
     for lo in range(0, len(hairs), chunk):
-        P = hairs.P[lo:lo + chunk].astype(np.float64)
-        c = P @ M[:3, :3].T + M[:3, 3]
-        w = P @ M[3, :3] + M[3, 3]
+        P = hairs.P[lo:lo + chunk]
+        x, y, z = P[..., 0], P[..., 1], P[..., 2]           # (n, 4) each: elementwise is fastest here
+        row = lambda r: x * M[r, 0] + y * M[r, 1] + z * M[r, 2] + M[r, 3]
+        w = row(3)
         ok = np.all(w > 1e-6, axis=1)
-        w = np.where(w > 1e-6, w, 1.0)
-        sx = (c[..., 0] / w * 0.5 + 0.5) * W
-        sy = (c[..., 1] / w * 0.5 + 0.5) * H
-        wmax = hairs.width[lo:lo + chunk].max(axis=1)[:, None]
-        pad = 0.5 * np.maximum(wmax * view.focal_px / w, min_width) + 1.0
-        b = np.stack([(sx - pad).min(1), (sy - pad).min(1), (sx + pad).max(1), (sy + pad).max(1)], axis=1)
+        w = np.where(w > 1e-6, w, np.float32(1.0))
+        inv = 1.0 / w
+        sx = (row(0) * inv + 1.0) * half[0]                 # pixels
+        sy = (row(1) * inv + 1.0) * half[1]
+        width = hairs.width[lo:lo + chunk]
+        pad = np.maximum(width.max(axis=1)[:, None] * (view.focal_px * inv), min_width) * 0.5 + 1.0
+        b = bounds[lo:lo + chunk]
+        b[:, 0] = (sx - pad).min(axis=1)
+        b[:, 1] = (sy - pad).min(axis=1)
+        b[:, 2] = (sx + pad).max(axis=1)
+        b[:, 3] = (sy + pad).max(axis=1)
         b[~ok] = (1.0, 1.0, -1.0, -1.0)
-        out[lo:lo + chunk] = b
-    return out
+        length = np.hypot(np.diff(sx, axis=1), np.diff(sy, axis=1)).sum(axis=1)
+        drawn = 0.5 * (np.maximum(width[:, 0] * view.focal_px * inv[:, 0], min_width)
+                       + np.maximum(width[:, 1] * view.focal_px * inv[:, 3], min_width))
+        frags[lo:lo + chunk] = np.where(ok, (length + 2 * MEAN_REACH) * (drawn + 2 * MEAN_REACH), 0.0)
+    return bounds, frags
+
+
+def screen_bounds(hairs: Hairs, view, min_width: float, chunk: int = 262144) -> np.ndarray:
+    """The bounds of :func:`footprint`."""
+    return footprint(hairs, view, min_width, chunk)[0]
 
 
 class RibbonPass:
