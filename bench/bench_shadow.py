@@ -6,12 +6,17 @@ includes, at a 1080p frame's worth of points) and the mean / 99th-percentile err
 the hairs and on the skin against the reference, each time also as a ratio to the reference's figure.
 Aims (issue 6): deep 2048² build <= 3 s on 2 cores, <= 128 MB per light.
 
-    .venv/bin/python bench/bench_shadow.py [--hairs 300000] [--res 2048] [--ref-res 4096]
+    .venv/bin/python bench/bench_shadow.py [--hairs 300000] [--res 2048] [--ref-res 4096] [--repeat 3]
+
+The machine is shared: the deep build's wall time is the best of --repeat builds, printed with the CPU
+seconds it took (all threads). To compare with another version of the package, run this same script
+with that version first on PYTHONPATH.
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import time
 
 import numpy as np
@@ -68,22 +73,30 @@ def main():
     ap.add_argument("--res", type=int, default=2048)
     ap.add_argument("--ref-res", type=int, default=4096)
     ap.add_argument("--lookups", type=int, default=1920 * 1080)
+    ap.add_argument("--repeat", type=int, default=3, help="deep e=0.01 builds, the best one reported")
     args = ap.parse_args()
 
     ctx = create_context()
-    print(f"GL_RENDERER: {renderer(ctx)}")
+    print(f"GL_RENDERER: {renderer(ctx)}; hairpass.shadow from {shadow.__file__}")
     hairs, skin = fur(args.hairs), sphere()
     light = {"name": "key", "type": "distant", "direction": [-0.4, -1.0, -0.3]}
     on_hair, on_skin = points(hairs, skin, 100_000)
+
+    def cpu():   # this process's CPU seconds, every thread (llvmpipe's too): less at the mercy of load
+        r = resource.getrusage(resource.RUSAGE_SELF)
+        return r.ru_utime + r.ru_stime
+
+    cpu_s = {}
 
     def one(mode, res, eps=0.01, repeat=1):
         s = sc.from_dict({"light": [{**light, "shadow": mode, "shadow_resolution": res, "shadow_error": eps}]})
         best = None
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), cpu()
             maps = shadow.build(ctx, s, hairs, skin)
             dt = time.perf_counter() - t0
-            best = dt if best is None else min(best, dt)
+            if best is None or dt < best:
+                best, cpu_s[(mode, res, eps)] = dt, cpu() - c0
         return maps, best
 
     print(f"{args.hairs} hairs, sphere skin of {len(skin.triangles)} triangles; light {light['direction']}")
@@ -113,7 +126,7 @@ def main():
     rows = [("deep", args.res, 0.01), ("deep", args.res, 0.0), ("depth", args.res, 0.0),
             ("opacity", args.res, 0.0)]
     for mode, res, eps in rows:
-        maps, t = one(mode, res, eps, repeat=1)
+        maps, t = one(mode, res, eps, repeat=args.repeat if (mode, eps) == ("deep", 0.01) else 1)
         m = maps.lights[0]
         tl = lookup_time(maps)
         eh = np.abs(maps.visibility(0, on_hair, True) - ref_h)
@@ -125,7 +138,8 @@ def main():
         if mode == "deep" and eps > 0:
             st = m.stats
             print(f"{'':9}  {st['fragments'] / 1e6:.1f} M fragments, {st['nodes'] / 1e6:.1f} M nodes, "
-                  f"{st['passes']} raster pass(es); aims: build <= 3 s ({'met' if t <= 3 else 'missed'}), "
+                  f"{st['passes']} raster pass(es), {cpu_s[(mode, res, eps)]:.2f} CPU s (best of {args.repeat}); "
+                  f"aims: build <= 3 s ({'met' if t <= 3 else 'missed'}), "
                   f"<= 128 MB ({'met' if m.nbytes <= 128e6 else 'missed'})")
         maps.release()
 

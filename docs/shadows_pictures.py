@@ -86,8 +86,9 @@ def vz_figure(ctx):
         for a, b in zip(z, v):
             cx, cy = px(a, b)
             d.ellipse([cx - 3, cy - 3, cx + 3, cy + 3], outline=colour)
-    d.text((pad, 10), f"texel ({x}, {y}): V(z), lossless {len(z0)} nodes (black), eps = 0.05 {len(z1)} nodes (red)",
-           fill=(0, 0, 0))
+    n0, n1 = len(m0.nodes(x, y)), len(maps[0.05].nodes(x, y))
+    d.text((pad, 10), f"texel ({x}, {y}): V(z), lossless {n0} nodes (black), eps = 0.05 {n1} nodes (red); "
+           "a step is one node", fill=(0, 0, 0))
     d.text((pad, H - pad + 8), f"depth from the light {lo:.3f} .. {hi:.3f}", fill=(0, 0, 0))
     img.save(OUT / "shadows_vz.png")
 

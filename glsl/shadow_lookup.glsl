@@ -23,7 +23,7 @@
 #endif
 
 uniform usampler2D hp_shadow_index;   // RG32UI atlas: each light's res x res texels from row hp_shadow_i.z
-uniform usampler2D hp_shadow_pool;    // R32UI: deep nodes (depth24 << 8 | value8), opacity layers (float bits)
+uniform usampler2D hp_shadow_pool;    // R32UI: deep nodes (depth23 << 9 | step << 8 | value8), opacity layers
 uniform int hp_shadow_count;
 uniform mat4 hp_shadow_M[HP_SHADOW_MAX_LIGHTS];      // world -> (xc, yc, depth, w)
 uniform ivec4 hp_shadow_i[HP_SHADOW_MAX_LIGHTS];     // mode, resolution, atlas row, pool base
@@ -36,21 +36,24 @@ uint hp_shadow_node(uint i) {
     return texelFetch(hp_shadow_pool, ivec2(int(i % uint(w)), int(i / uint(w))), 0).r;
 }
 
-// deep: V at quantised depth zq (24-bit units) in one texel's nodes
+// deep: V at quantised depth zq (23-bit units) in one texel's nodes (depth23 << 9 | step << 8 | value8):
+// 1 before the first node, the last one's value past it; linear between nodes, except up to a step
+// node, where V holds the previous node's value
 float hp_shadow_deep(uvec2 e, float zq) {
     uint off = e.x, cnt = e.y;
     if (cnt == 0u) return 1.0;
     uint lo = 0u, hi = cnt;   // first node deeper than zq
     while (lo < hi) {
         uint mid = (lo + hi) >> 1;
-        if (float(hp_shadow_node(off + mid) >> 8) > zq) hi = mid; else lo = mid + 1u;
+        if (float(hp_shadow_node(off + mid) >> 9) > zq) hi = mid; else lo = mid + 1u;
     }
     if (lo == 0u) return 1.0;
     uint a = hp_shadow_node(off + lo - 1u);
     float va = float(a & 255u) / 255.0;
     if (lo == cnt) return va;
     uint b = hp_shadow_node(off + lo);
-    float za = float(a >> 8), zb = float(b >> 8);
+    if ((b & 256u) != 0u) return va;
+    float za = float(a >> 9), zb = float(b >> 9);
     return mix(va, float(b & 255u) / 255.0, (zq - za) / (zb - za));
 }
 
@@ -95,7 +98,7 @@ float hp_visibility(int light, vec3 world_pos, bool is_hair) {
     vec4 zz = hp_shadow_z[light];
     vec4 f = hp_shadow_f[light];
     float z = c.z - (is_hair ? f.x : f.y) * (zz.z + zz.w * c.z);
-    float zq = clamp((z - zz.x) * zz.y, 0.0, 1.0) * 16777215.0;
+    float zq = clamp((z - zz.x) * zz.y, 0.0, 1.0) * 8388607.0;   // deep.Z_LEVELS
     if (z < zz.x) return 1.0;   // nearer than anything in the map
     vec2 pt = uv * res - 0.5;   // texel centres at integers
     float r = f.z;

@@ -1,28 +1,42 @@
 #version 430
-// shadow_resolve.comp.glsl: one texel's fragment list -> its compressed visibility function V(z).
+// shadow_resolve.comp.glsl: one texel's fragments -> its compressed visibility function V(z).
 //
 // Visibility (Lokovic & Veach 2000 §3): each of the texel's 16 samples has its transmittance
 // T_s(z) = prod over the fragments covering s nearer than z of (1 - alpha); the texel's V(z) is their
-// mean (a box prefilter over the texel). Taking the fragments in depth order, each one is a step of V:
-// the vertices (z, V before) and (z, V after). The skin is opaque: V drops to 0 at its depth.
+// mean (a box prefilter over the texel). Between fragments V is constant; the fragments at one
+// (quantised) depth make one step of V: the vertices (z, V before), (z, V after). The skin is opaque:
+// V drops to 0 at its depth.
 //
-// Sorting: a texel's list may be any length, so it is consumed in batches of the HP_SM_BATCH nearest
-// fragments not yet taken (a selection by (depth, index), exact for ties), never truncated.
+// Input: the texel's linked list of fragments (shadow_deep.frag.glsl). A list may be any length: it is
+// taken in batches of the HP_SM_BATCH nearest fragments not yet taken, a selection by (depth,
+// alpha|mask, index): fragments that tie on all three are identical, so the result does not depend on
+// the order the raster's atomics linked them in.
 //
-// Output: a texel's nodes are kept in a local array of HP_SM_LOCAL and then given exactly that much of
-// the pool (atomicAdd). A texel with more is only counted (counts = (OVERFLOW, n)); the host runs this
-// shader again on those texels alone with hp_sm_second_pass = 1, when the exact count is known and the
-// nodes go straight into the pool. Past the pool's capacity nothing is written, and the host sees the
-// total and runs again with a larger pool: nothing is ever truncated.
+// Texels are taken in tiles of HP_SM_TILE x HP_SM_TILE (the software rasteriser draws tile by tile, so a
+// tile's fragments lie together in the arrays: the tile's lists stay in cache).
 //
-// Compression (§4): V is replaced by a piecewise-linear V' with |V' - V| <= eps everywhere, built left
-// to right. A segment starts at an emitted vertex; each input vertex narrows the window of slopes that
-// keep the segment within eps of every vertex it spans (slopes <= 0: V' never increases); when the
-// window empties, the segment ends at the last vertex that fitted, with the window's middle slope, and
-// a new one starts there. Between vertices both functions are linear, so the error at the vertices
-// bounds it everywhere. Depths are quantised to 24 bits over the map's range and values to 8 bits
-// BEFORE compression, which then runs with eps - 0.5/255 so that the stored nodes, rounded, are within
-// eps of the quantised V. Node = depth24 << 8 | value8.
+// Output: a texel's nodes are kept in a local array of HP_SM_LOCAL and then given exactly that much of a
+// scratch pool (atomicAdd); shadow_compact.comp.glsl then moves every texel's nodes into texel order. A
+// texel with more is only counted (counts = (OVERFLOW, n)); the host runs this shader again on those
+// texels alone with hp_sm_second_pass = 1, when the exact count is known and the nodes go straight into
+// the scratch pool. Past the pool's capacity nothing is written, and the host sees the total and runs
+// again with a larger pool: nothing is ever truncated.
+//
+// Node = depth23 << 9 | step << 8 | value8. Between a node and the next, V is linear, unless the next is
+// a step node: then V holds the node's value up to the step's depth and jumps there. V is 1 before the
+// first node and the last node's value past it. A step of V after a flat run is so one node, not two.
+//
+// Compression (§4): V is replaced by a piecewise-linear V' (with steps) with |V' - V| <= eps
+// everywhere, built left to right. A segment starts at a node; each input vertex narrows the window of
+// slopes that keep the segment within eps of every vertex it spans (slopes <= 0: V' never increases);
+// when the window empties, the segment ends at the last vertex that fitted: if holding the start's value
+// fitted every vertex (slope 0 in the window) and the vertex that failed is a jump at that depth, the
+// segment and its jump are one step node; otherwise the segment ends with the window's middle slope and
+// a new one starts there. Before the first node a segment holding V = 1 is implied (a flat one only). A
+// flat last segment needs no end node. Between vertices both functions are linear, so the error at the
+// vertices bounds it everywhere. Depths are quantised to 23 bits over the map's range and values to 8
+// bits BEFORE compression, which then runs with eps - 0.5/255 so that the stored nodes, rounded, are
+// within eps of the quantised V.
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer HpSmHeads { uint hp_sm_heads[]; };
@@ -31,7 +45,7 @@ layout(std430, binding = 2) buffer HpSmAlloc { uint hp_sm_allocated; };
 layout(std430, binding = 3) readonly buffer HpSmDepth { float hp_sm_depth[]; };
 layout(std430, binding = 4) readonly buffer HpSmAlphaMask { uint hp_sm_alpha_mask[]; };
 layout(std430, binding = 5) writeonly buffer HpSmPool { uint hp_sm_pool[]; };
-layout(std430, binding = 6) buffer HpSmCounts { uvec2 hp_sm_counts[]; };   // pool offset, nodes
+layout(std430, binding = 6) buffer HpSmOut { uvec2 hp_sm_out[]; };   // scratch offset, nodes
 layout(std430, binding = 7) readonly buffer HpSmRedo { uint hp_sm_redo[]; };  // second pass: its texels
 
 uniform sampler2D hp_sm_skin;   // skin depth (R32F), 1e30 where there is none
@@ -42,23 +56,22 @@ uniform int hp_sm_rows;
 uniform float hp_sm_zmin;
 uniform float hp_sm_zscale;     // 1 / (zmax - zmin)
 uniform float hp_sm_eps;        // compression tolerance in V, already less the value quantum's half
-uniform uint hp_sm_capacity;    // nodes the pool holds
+uniform uint hp_sm_capacity;    // nodes the scratch pool holds
 uniform int hp_sm_second_pass;
 uniform uint hp_sm_n_redo;
 
 #define HP_SM_END 0xFFFFFFFFu
 #define HP_SM_OVERFLOW 0xFFFFFFFFu
-#define HP_SM_ZQ 16777215.0
+#define HP_SM_ZQ 8388607.0
 
 // the compressor's state: the open segment starts at (c_z, c_w), slopes [c_lo, c_hi] keep it within
 // eps of every vertex up to l_z, the furthest that fitted
 float c_z, c_w, c_lo, c_hi, l_z;
-bool c_started;
 uint o_base, o_n;
 uint o_local[HP_SM_LOCAL];
 
-void emit(float z, float w) {
-    uint node = (uint(z) << 8) | uint(clamp(w, 0.0, 1.0) * 255.0 + 0.5);
+void emit(float z, float w, uint step) {
+    uint node = (uint(z) << 9) | (step << 8) | uint(clamp(w, 0.0, 1.0) * 255.0 + 0.5);
     if (hp_sm_second_pass != 0) {
         if (o_base + o_n < hp_sm_capacity) hp_sm_pool[o_base + o_n] = node;
     } else if (o_n < uint(HP_SM_LOCAL)) {
@@ -67,22 +80,18 @@ void emit(float z, float w) {
     o_n += 1u;
 }
 
-void start(float z, float w) {
+void begin(float z, float w) {
     c_z = z; c_w = w; l_z = z;
     c_lo = -1e30; c_hi = 0.0;
-    emit(z, w);
 }
 
 void feed(float z, float v) {
-    if (!c_started) {
-        c_started = true;
-        start(z, v);
-        return;
-    }
     for (int pass = 0; pass < 2; ++pass) {
         if (z <= c_z) {   // at the segment's own start: only a jump can reach it
             if (abs(v - c_w) <= hp_sm_eps) return;
-            start(c_z, min(v, c_w));
+            float w = min(v, c_w);
+            emit(c_z, w, 1u);
+            begin(c_z, w);
             return;
         }
         float dz = z - c_z;
@@ -94,19 +103,42 @@ void feed(float z, float v) {
             c_lo = lo; c_hi = hi; l_z = z;
             return;
         }
-        if (l_z <= c_z) {   // nothing fitted since the start (rounding): go straight to the vertex
-            start(z, min(v, c_w));
+        if (c_hi == 0.0) {   // holding c_w fits every vertex since c_z
+            if (l_z == z) {   // ... and this vertex is a jump there: one step node
+                float w = min(v, c_w);
+                emit(z, w, 1u);
+                begin(z, w);
+                return;
+            }
+            if (l_z > c_z) {   // hold up to the last vertex that fitted, then go on from there
+                emit(l_z, c_w, 1u);
+                begin(l_z, c_w);
+                continue;
+            }
+            // nothing fitted since the start (rounding): go straight to the vertex
+            float w = min(v, c_w);
+            emit(z, w, 0u);
+            begin(z, w);
+            return;
+        }
+        // sloped (never the implied segment before the first node: it holds V = 1)
+        if (l_z <= c_z) {
+            float w = min(v, c_w);
+            emit(z, w, 0u);
+            begin(z, w);
             return;
         }
         float m = c_lo > -1e29 ? 0.5 * (c_lo + c_hi) : c_hi;
-        start(l_z, c_w + m * (l_z - c_z));
+        float w = c_w + m * (l_z - c_z);
+        emit(l_z, w, 0u);
+        begin(l_z, w);
     }
 }
 
 void finish() {
-    if (c_started && l_z > c_z) {
+    if (l_z > c_z && c_hi < 0.0) {   // a flat last segment is the last node's value held: no node
         float m = c_lo > -1e29 ? 0.5 * (c_lo + c_hi) : c_hi;
-        emit(l_z, c_w + m * (l_z - c_z));
+        emit(l_z, c_w + m * (l_z - c_z), 0u);
     }
 }
 
@@ -114,31 +146,45 @@ float quantise_v(float v) {
     return floor(v * 255.0 + 0.5) / 255.0;
 }
 
+// the selection's order: depth, then alpha|mask, then index (a tie on all three is the same fragment);
+// alpha|mask is read only on a tie of depth, so the sort moves two words a fragment, not three
 bool before(float za, uint ia, float zb, uint ib) {
-    return za < zb || (za == zb && ia < ib);
+    if (za != zb) return za < zb;
+    uint aa = hp_sm_alpha_mask[ia], ab = hp_sm_alpha_mask[ib];
+    return aa < ab || (aa == ab && ia < ib);
 }
 
 void main() {
-    uint local = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;   // 2D grid: > 65535 groups
+    uint id = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;   // 2D grid: > 65535 groups
+    uint local;   // the texel, from the band's first
+    ivec2 p;
     if (hp_sm_second_pass != 0) {
-        if (local >= hp_sm_n_redo) return;
-        local = hp_sm_redo[local];
+        if (id >= hp_sm_n_redo) return;
+        local = hp_sm_redo[id];
+        p = ivec2(int(local) % hp_sm_ires, hp_sm_row0 + int(local) / hp_sm_ires);
+    } else {   // tile by tile, tiles aligned on the map's rows
+        int n = HP_SM_TILE * HP_SM_TILE;
+        int tiles_x = (hp_sm_ires + HP_SM_TILE - 1) / HP_SM_TILE;
+        int t = int(id) / n, r = int(id) % n;
+        p = ivec2((t % tiles_x) * HP_SM_TILE + r % HP_SM_TILE,
+                  (hp_sm_row0 / HP_SM_TILE + t / tiles_x) * HP_SM_TILE + r / HP_SM_TILE);
+        if (p.x >= hp_sm_ires || p.y < hp_sm_row0 || p.y >= hp_sm_row0 + hp_sm_rows) return;
+        local = uint((p.y - hp_sm_row0) * hp_sm_ires + p.x);
     }
-    if (local >= uint(hp_sm_rows * hp_sm_ires)) return;
-    uint texel = uint(hp_sm_row0 * hp_sm_ires) + local;
-    ivec2 p = ivec2(int(texel) % hp_sm_ires, int(texel) / hp_sm_ires);
     float z_skin = hp_sm_has_skin != 0 ? texelFetch(hp_sm_skin, p, 0).r : 1e30;
     bool skin = z_skin < 1e29;
 
     uint head = hp_sm_heads[local];   // the band's own heads
     if (head == HP_SM_END && !skin) {
-        hp_sm_counts[local] = uvec2(0u, 0u);
+        hp_sm_out[local] = uvec2(0u, 0u);
         return;
     }
     // second pass: the first counted this texel's nodes exactly
-    o_base = hp_sm_second_pass != 0 ? atomicAdd(hp_sm_allocated, hp_sm_counts[local].y) : 0u;
+    o_base = hp_sm_second_pass != 0 ? atomicAdd(hp_sm_allocated, hp_sm_out[local].y) : 0u;
     o_n = 0u;
-    c_started = false;
+    // the implied segment before the first node holds V = 1 from the map's near end: flat only
+    begin(0.0, 1.0);
+    c_lo = 0.0;
 
     float T[16];
     for (int s = 0; s < 16; ++s) T[s] = 1.0;
@@ -146,6 +192,7 @@ void main() {
     float last_z = -1e30;
     uint last_i = 0u;
     bool first = true;
+    float step_z = -1.0, step_v = 1.0;   // the step being gathered: its depth and the V before it
     float bz[HP_SM_BATCH];
     uint bi[HP_SM_BATCH];
     while (V > 0.0) {
@@ -175,17 +222,24 @@ void main() {
                 sum += T[s];
             }
             float zq = floor(clamp((bz[k] - hp_sm_zmin) * hp_sm_zscale, 0.0, 1.0) * HP_SM_ZQ + 0.5);
-            float Vn = quantise_v(sum / 16.0);
-            if (Vn != V) {
-                feed(zq, V);
-                feed(zq, Vn);
+            if (zq != step_z) {   // a new depth: the step gathered so far is complete
+                if (step_z >= 0.0 && V != step_v) {
+                    feed(step_z, step_v);
+                    feed(step_z, V);
+                }
+                step_z = zq;
+                step_v = V;
             }
-            V = Vn;
+            V = quantise_v(sum / 16.0);
         }
         last_z = bz[bn - 1];
         last_i = bi[bn - 1];
         first = false;
         if (bn < HP_SM_BATCH) break;
+    }
+    if (step_z >= 0.0 && V != step_v) {
+        feed(step_z, step_v);
+        feed(step_z, V);
     }
     if (skin && V > 0.0) {
         float zq = floor(clamp((z_skin - hp_sm_zmin) * hp_sm_zscale, 0.0, 1.0) * HP_SM_ZQ + 0.5);
@@ -194,14 +248,14 @@ void main() {
     }
     finish();
     if (hp_sm_second_pass != 0) {
-        hp_sm_counts[local] = uvec2(o_base, o_n);
+        hp_sm_out[local] = uvec2(o_base, o_n);
     } else if (o_n > uint(HP_SM_LOCAL)) {
-        hp_sm_counts[local] = uvec2(HP_SM_OVERFLOW, o_n);
+        hp_sm_out[local] = uvec2(HP_SM_OVERFLOW, o_n);
     } else {
-        o_base = atomicAdd(hp_sm_allocated, o_n);
+        o_base = o_n > 0u ? atomicAdd(hp_sm_allocated, o_n) : 0u;
         for (uint k = 0u; k < o_n; ++k) {
             if (o_base + k < hp_sm_capacity) hp_sm_pool[o_base + k] = o_local[k];
         }
-        hp_sm_counts[local] = uvec2(o_base, o_n);
+        hp_sm_out[local] = uvec2(o_base, o_n);
     }
 }

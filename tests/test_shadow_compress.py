@@ -9,7 +9,7 @@ from hairpass.shadow import deep
 from hairpass.shadow.lightspace import LightFrame
 
 RES = 16
-Q = 16777215.0
+Q = float(deep.Z_LEVELS)   # quantised depth levels
 
 
 def frame():
@@ -60,14 +60,18 @@ def exact(texel, depth, alpha, mask, skin, t):
 
 
 def evaluate(nodes, zq, side):
-    """The stored V at quantised depth zq, just before ('left') or just past ('right') it."""
-    z = (nodes >> 8).astype(np.float64)
+    """The stored V at quantised depth zq, just before ('left') or just past ('right') it: nodes are
+    depth23 << 9 | step << 8 | value8, linear from a node to the next unless the next is a step (then V
+    holds up to it), 1 before the first, the last value past it."""
+    z = (nodes >> 9).astype(np.float64)
     v = (nodes & 255).astype(np.float64) / 255
     i = np.searchsorted(z, zq, side=side)
     if i == 0:
         return 1.0
     if i == len(z):
         return v[-1]
+    if nodes[i] & 256:
+        return v[i - 1]
     return v[i - 1] + (v[i] - v[i - 1]) * (zq - z[i - 1]) / (z[i] - z[i - 1])
 
 
@@ -81,11 +85,11 @@ def check_texels(index, pool, lists, eps):
             assert cnt == 0
             continue
         # the stored function: depths non-decreasing, values never increasing
-        assert np.all(np.diff((nodes >> 8).astype(np.int64)) >= 0)
+        assert np.all(np.diff((nodes >> 9).astype(np.int64)) >= 0)
         assert np.all(np.diff((nodes & 255).astype(np.int64)) <= 0), f"texel {t}: V increases"
         # error at every vertex of the exact function, both sides of each step, and between them
         mids = 0.5 * (zq[:-1] + zq[1:])
-        # the GPU rounds depth * 2^24 in float32: a vertex may sit a quantum off the reference's, so
+        # the GPU rounds depth * (2^23 - 1) in float32: a vertex may sit a quantum off the reference's, so
         # each step is checked two quanta either side of it
         for z, ref_left, ref_right in zip(zq, vb, va):
             worst = max(worst, abs(evaluate(nodes, z - 2, "left") - ref_left),
@@ -124,7 +128,7 @@ def test_long_list_not_truncated(gl):
     nodes = pool[index.reshape(-1, 2)[5, 0]:][: index.reshape(-1, 2)[5, 1]]
     assert (nodes & 255)[-1] == round(0.99 ** F * 255)
     # the last node sits at the deepest fragment (quantised V stops changing before it, so at or before)
-    assert (nodes >> 8)[-1] <= int(0.9 * Q + 0.5)
+    assert (nodes >> 9)[-1] <= int(0.9 * Q + 0.5)
 
 
 def test_full_opacity_ends_the_function(gl):
@@ -134,7 +138,23 @@ def test_full_opacity_ends_the_function(gl):
     index, pool = deep.resolve_fragments(gl, frame(), t, depth, [0.5, 1.0, 0.5], [0xFFFF] * 3, eps=0.0)
     off, cnt = index.reshape(-1, 2)[0]
     nodes = pool[off:off + cnt]
-    # (0.2, 1) -> (0.2, 0.5) -> (0.4, 0.5) -> (0.4, 0): the third fragment adds nothing
-    assert list(nodes & 255) == [255, 127, 127, 0]
+    # V: 1, a step to 0.5 at 0.2, held, a step to 0 at 0.4: two step nodes; the third fragment adds nothing
+    assert list(nodes & 255) == [127, 0] and all(nodes & 256)
+    assert evaluate(nodes, 0.1 * Q, "right") == 1.0
     assert evaluate(nodes, 0.3 * Q, "right") == pytest.approx(127 / 255)
     assert evaluate(nodes, 0.5 * Q, "right") == 0.0
+
+
+def test_result_does_not_depend_on_fragment_order(gl):
+    """The GPU links a texel's fragments in whatever order its atomics ran: ties of depth are broken
+    by the fragment's own data, so any order gives the same nodes, bit for bit."""
+    texel, depth, alpha, mask, skin = random_lists(11)
+    rng = np.random.default_rng(2)
+    alpha = np.round(alpha, 1)                    # many exact ties of depth and opacity
+    mask[rng.random(len(mask)) < 0.5] = 0xFFFF    # ... and of coverage
+    first = deep.resolve_fragments(gl, frame(), texel, depth, alpha, mask, eps=0.02, skin_depth=skin)
+    for seed in (3, 4):
+        p = np.random.default_rng(seed).permutation(len(texel))
+        again = deep.resolve_fragments(gl, frame(), texel[p], depth[p], alpha[p], mask[p], eps=0.02,
+                                       skin_depth=skin)
+        assert np.array_equal(first[0], again[0]) and np.array_equal(first[1], again[1])

@@ -58,8 +58,17 @@ def test_slab_steps_follow_the_product_formula(slab_maps, k, heights):
 
 
 def test_slab_nodes_bounded_by_layers(slab_maps):
-    """Each layer is one step of a texel's V: at most 2 nodes per layer, never more (nothing invented)."""
+    """Each layer is one step of a texel's V, and a step after a flat run is one node: at most one node
+    per layer, never more (nothing invented), and as many as the layers over the texel (none missed)."""
     m = slab_maps.lights[0]
     assert m.stats["fragments"] > 0
-    assert int(m.index[..., 1].max()) <= 2 * len(LAYERS)
-    assert m.nodes_per_texel > 2.0   # most texels see all three layers
+    assert int(m.index[..., 1].max()) <= len(LAYERS)
+    # texels inside the slab: a layer of width w every s covers w / s of them, and reaches (samples of)
+    # at most (w + 1 texel) / s
+    res, t = m.frame.resolution, m.frame.texel0
+    x, y, _ = m.frame.project(np.array([[-0.9, 0.5, -0.9], [0.9, 0.5, 0.9]]))
+    (x0, x1), (y0, y1) = np.sort(x).astype(int), np.sort(y).astype(int)
+    inner = m.index[y0:y1, x0:x1, 1].mean()
+    lo = sum(w / s for (_, _, s, w, _) in LAYERS)
+    hi = sum((w + t) / s for (_, _, s, w, _) in LAYERS)
+    assert lo <= inner <= hi, f"{inner:.3f} nodes per texel, layers over a texel: {lo:.3f}..{hi:.3f}"

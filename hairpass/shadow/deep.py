@@ -5,15 +5,20 @@
    The fragment arrays' size is checked after the pass: if fragments were dropped the pass runs again
    with arrays of the size counted; past the driver's storage-block limit the map is drawn in bands of
    rows (scissor), each resolved before the next is drawn.
-2. Resolve (``glsl/shadow_resolve.comp.glsl``): per texel, the fragments in depth order give the
+2. Resolve (``glsl/shadow_resolve.comp.glsl``, texels in 64 x 64 tiles, as llvmpipe drew them, so
+   that a tile's lists stay in cache): per texel, the fragments in depth order give the
    box-prefiltered visibility V(z) of its 16 samples, the skin ends it at 0, and it is compressed to a
-   piecewise-linear function within ``eps`` (the paper's §4), written to the node pool with exactly
-   the room it needs (texels of more than ``LOCAL`` nodes in a second pass, the pool grown if short).
-3. The host puts every texel's nodes in texel order (so the result does not depend on the order of
-   the GPU's atomics) and keeps (offset, count) per texel. Variable length: nothing is truncated.
+   piecewise-linear function with steps within ``eps`` (the paper's §4); a texel's nodes go to a scratch
+   pool with exactly the room they need (texels of more than ``LOCAL`` nodes in a second pass, the
+   pool grown if short).
+3. Compact (``glsl/shadow_compact.comp.glsl``): every texel's nodes into texel order on the GPU, so the
+   result does not depend on the order of the GPU's atomics; the host keeps (offset, count) per texel.
+   Variable length: nothing is truncated.
 
 Storage: ``index`` (res, res, 2) uint32 (offset, count) and ``pool`` (N,) uint32 nodes, each
-``depth24 << 8 | value8`` with the depth quantised over the light's [zmin, zmax].
+``depth23 << 9 | step << 8 | value8`` with the depth quantised over the light's [zmin, zmax]. V is
+linear from a node to the next, unless the next is a step node: then V holds until the step's depth
+and jumps there; V is 1 before a texel's first node and its last node's value past it.
 """
 
 from __future__ import annotations
@@ -30,11 +35,17 @@ from .lightspace import LightFrame
 log = logging.getLogger("hairpass.shadow")
 
 MAX_FRAGMENT_BYTES = 1 << 30   # per fragment array, at most (and at most the driver's block size)
-BATCH = 16                     # fragments the resolve sorts at a time
+BATCH = 32                     # fragments the resolve sorts at a time
 LOCAL = 32                     # nodes a texel keeps locally; longer texels get a second pass
 VALUE_QUANTUM = 1.0 / 255.0
-Z_QUANTUM = 1.0 / 16777215.0
-END = 0xFFFFFFFF
+Z_BITS = 23
+Z_LEVELS = (1 << Z_BITS) - 1   # quantised depth: 0 .. Z_LEVELS over [zmin, zmax]
+Z_QUANTUM = 1.0 / Z_LEVELS
+STEP = 1 << 8                  # the node's step bit
+TILE = 64                      # the resolve takes texels in tiles this wide (llvmpipe draws 64 x 64 tiles)
+OVERFLOW = 0xFFFFFFFF          # the resolve's mark of a texel with more than LOCAL nodes
+END = 0xFFFFFFFF               # the end of a fragment list
+HOLD = 0xFFFFFFFF              # deep EXR: the V-before vertex of a step (not a node)
 
 # fragments counted at the last build, per (light name, resolution): the next frame's first guess
 _last_count: dict = {}
@@ -51,11 +62,40 @@ class DeepResult:
     passes: int
 
 
-def decode(nodes: np.ndarray, frame: LightFrame) -> tuple[np.ndarray, np.ndarray]:
-    """Nodes -> (depth world units float64, V float64)."""
+def fields(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nodes -> (quantised depth int64, step bool, value 0..255 int64)."""
     nodes = np.asarray(nodes, np.uint32)
-    z = (nodes >> 8).astype(np.float64) * Z_QUANTUM * (frame.zmax - frame.zmin) + frame.zmin
-    return z, (nodes & 255).astype(np.float64) * VALUE_QUANTUM
+    return (nodes >> 9).astype(np.int64), (nodes & STEP) != 0, (nodes & 255).astype(np.int64)
+
+
+def decode(nodes: np.ndarray, frame: LightFrame) -> tuple[np.ndarray, np.ndarray]:
+    """One texel's nodes -> the vertices (depth world units float64, V float64) of its V(z), linear
+    between vertices: a step node gives two at its depth (V before, V after), so that V is 1 before
+    the first vertex and the last one's value past it (the paper's form; what the deep EXR stores)."""
+    z, V, _, _ = vertices(nodes, frame)
+    return z, V
+
+
+def vertices(nodes: np.ndarray, frame: LightFrame, counts: np.ndarray | None = None):
+    """Several texels' nodes (runs of ``counts``, default one run) -> (z float64, V float64, node uint32,
+    vertices per run int64): :func:`decode` for them all at once; ``node`` is each vertex's node, or
+    ``HOLD`` for the extra vertex (V before) of a step."""
+    zq, step, v = fields(nodes)
+    counts = np.array([len(zq)], np.int64) if counts is None else np.asarray(counts, np.int64)
+    z = zq.astype(np.float64) * Z_QUANTUM * (frame.zmax - frame.zmin) + frame.zmin
+    V = v.astype(np.float64) * VALUE_QUANTUM
+    before = np.concatenate([[1.0], V[:-1]])
+    run_start = np.cumsum(counts) - counts
+    before[run_start[counts > 0]] = 1.0
+    reps = 1 + step.astype(np.int64)
+    zz, vv = np.repeat(z, reps), np.repeat(V, reps)
+    nn = np.repeat(np.asarray(nodes, np.uint32), reps)
+    first = np.cumsum(reps) - reps   # each node's first vertex
+    vv[first[step]] = before[step]
+    nn[first[step]] = HOLD
+    run = np.repeat(np.arange(len(counts)), counts)
+    per_run = np.bincount(run, weights=reps, minlength=len(counts)).astype(np.int64)
+    return zz, vv, nn, per_run
 
 
 def internal_eps(eps: float) -> float:
@@ -193,16 +233,18 @@ def _raster(ctx, geom, frame, buffers, y0, y1) -> int:
 
 
 def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
-    """Resolve one band -> (index (rows, res, 2), pool in texel order), or None if its nodes exceed
-    one buffer."""
+    """Resolve one band -> (index (rows, res, 2), pool in texel order), or None if its nodes exceed one
+    buffer."""
     res = frame.resolution
     n = (y1 - y0) * res
-    prog = raster.compute_program(ctx, "shadow_resolve.comp.glsl", {"HP_SM_BATCH": BATCH, "HP_SM_LOCAL": LOCAL})
+    tiles = -(-res // TILE) * (-(-y1 // TILE) - y0 // TILE)   # tiles the band's rows touch
+    prog = raster.compute_program(ctx, "shadow_resolve.comp.glsl",
+                                  {"HP_SM_BATCH": BATCH, "HP_SM_LOCAL": LOCAL, "HP_SM_TILE": TILE})
     alloc = ctx.buffer(reserve=4)
-    counts = ctx.buffer(reserve=8 * n)
+    out = ctx.buffer(reserve=8 * n)
     redo = ctx.buffer(reserve=4)
-    capacity = int(min(max(n_frag + 2 * n, 1024), limit // 4))
-    pool_buf = ctx.buffer(reserve=4 * capacity)
+    capacity = int(min(max(n_frag // 2 + n, 1024), limit // 4))
+    scratch = ctx.buffer(reserve=4 * capacity)
     dummy = None
     try:
         buffers.bind()
@@ -218,15 +260,15 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
             raster.set_uniform(prog, name, value)
         while True:
             alloc.clear()
-            for b, unit in ((alloc, 2), (pool_buf, 5), (counts, 6), (redo, 7)):
+            for b, unit in ((alloc, 2), (scratch, 5), (out, 6), (redo, 7)):
                 b.bind_to_storage_buffer(unit)
             raster.set_uniform(prog, "hp_sm_capacity", capacity)
             raster.set_uniform(prog, "hp_sm_second_pass", 0)
             raster.set_uniform(prog, "hp_sm_n_redo", 0)
-            raster.run_compute(prog, n)
+            raster.run_compute(prog, tiles * TILE * TILE)
             ctx.memory_barrier()
-            c = np.frombuffer(counts.read(), np.uint32).reshape(n, 2)
-            long_ = np.nonzero(c[:, 0] == END)[0].astype(np.uint32)
+            c = np.frombuffer(out.read(), np.uint32).reshape(n, 2)
+            long_ = np.nonzero(c[:, 0] == OVERFLOW)[0].astype(np.uint32)
             if len(long_):
                 redo.release()
                 redo = ctx.buffer(long_.tobytes())
@@ -235,30 +277,44 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
                 raster.set_uniform(prog, "hp_sm_n_redo", len(long_))
                 raster.run_compute(prog, len(long_))
                 ctx.memory_barrier()
-                c = np.frombuffer(counts.read(), np.uint32).reshape(n, 2)
+                c = np.frombuffer(out.read(), np.uint32).reshape(n, 2)
             used = int(np.frombuffer(alloc.read(), np.uint32)[0])
             if used <= capacity:
                 break
             if used > limit // 4:
                 return None
             capacity = used
-            pool_buf.release()
-            pool_buf = ctx.buffer(reserve=4 * capacity)
-        raw = np.frombuffer(pool_buf.read(4 * used) if used else b"", np.uint32)
+            scratch.release()
+            scratch = ctx.buffer(reserve=4 * capacity)
+        cnt = c[:, 1]
+        dst = np.zeros(n, np.uint32)
+        np.cumsum(cnt[:-1], out=dst[1:])
+        pool = np.zeros(0, np.uint32)
+        if used:
+            pool = _compact(ctx, out, dst, scratch, n, used)
     finally:
-        for b in (alloc, counts, redo, pool_buf):
+        for b in (alloc, out, redo, scratch):
             b.release()
         if dummy is not None:
             dummy.release()
-    # texel order: a texel's nodes from the offset its atomic got, to a running offset
-    cnt = c[:, 1].astype(np.int64)
-    off = np.zeros(n, np.int64)
-    np.cumsum(cnt[:-1], out=off[1:])
-    total = int(cnt.sum())
-    src = np.repeat(c[:, 0].astype(np.int64) - off, cnt) + np.arange(total)
-    pool = raw[src] if total else np.zeros(0, np.uint32)
-    index = np.stack([off.astype(np.uint32), cnt.astype(np.uint32)], axis=1).reshape(y1 - y0, res, 2)
+    index = np.stack([dst, cnt], axis=1).reshape(y1 - y0, res, 2)
     return index, pool
+
+
+def _compact(ctx, out, dst: np.ndarray, scratch, n: int, used: int) -> np.ndarray:
+    prog = raster.compute_program(ctx, "shadow_compact.comp.glsl")
+    dst_buf = ctx.buffer(dst.tobytes())
+    pool = ctx.buffer(reserve=4 * used)
+    try:
+        for b, unit in ((out, 0), (dst_buf, 1), (scratch, 2), (pool, 3)):
+            b.bind_to_storage_buffer(unit)
+        raster.set_uniform(prog, "hp_sm_n", n)
+        raster.run_compute(prog, n)
+        ctx.memory_barrier()
+        return np.frombuffer(pool.read(), np.uint32).copy()
+    finally:
+        dst_buf.release()
+        pool.release()
 
 
 def resolve_fragments(ctx, frame: LightFrame, texel, depth, alpha, mask, eps: float,

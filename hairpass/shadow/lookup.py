@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .deep import Z_QUANTUM
+from .deep import STEP, Z_LEVELS
 from .maps import LightMap
 
 
@@ -23,7 +23,7 @@ def visibility(m: LightMap, P, is_hair: bool = True) -> np.ndarray:
         ok = np.isfinite(x) & (x >= 0) & (x <= res) & (y >= 0) & (y <= res)
     z = depth - (m.bias if is_hair else m.skin_bias) * f.texel(depth)
     ok &= z >= f.zmin
-    zq = np.clip((z - f.zmin) / (f.zmax - f.zmin), 0, 1) * 16777215.0
+    zq = np.clip((z - f.zmin) / (f.zmax - f.zmin), 0, 1) * float(Z_LEVELS)
     idx = np.nonzero(ok)[0]
     if not len(idx):
         return out
@@ -78,7 +78,7 @@ def _deep(pool, off, cnt, zq) -> np.ndarray:
             break
         mid = (lo + hi) >> 1
         node = pool[np.where(active, off + mid, 0)] if len(pool) else np.zeros(len(mid), np.uint32)
-        deeper = (node >> 8).astype(np.float64) > zq
+        deeper = (node >> 9).astype(np.float64) > zq
         hi = np.where(active & deeper, mid, hi)
         lo = np.where(active & ~deeper, mid + 1, lo)
     v = np.ones(len(cnt))
@@ -87,10 +87,11 @@ def _deep(pool, off, cnt, zq) -> np.ndarray:
     va = (a & 255).astype(np.float64) / 255.0
     v = np.where(has, va, 1.0)
     mid = has & (lo < cnt)
-    if mid.any():
+    if mid.any():   # between two nodes: linear, or held up to a step node
         b = pool[off[mid] + lo[mid]]
-        za, zb = (a[mid] >> 8).astype(np.float64), (b >> 8).astype(np.float64)
-        v[mid] = va[mid] + ((b & 255) / 255.0 - va[mid]) * (zq[mid] - za) / (zb - za)
+        za, zb = (a[mid] >> 9).astype(np.float64), (b >> 9).astype(np.float64)
+        lin = va[mid] + ((b & 255) / 255.0 - va[mid]) * (zq[mid] - za) / (zb - za)
+        v[mid] = np.where((b & STEP) != 0, va[mid], lin)
     return v
 
 

@@ -25,11 +25,31 @@ FAR = 1e30              # "no surface" in depth maps
 _cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
+def _current_native() -> int:
+    """The EGL context current on this thread (0 if unknown): moderngl does not make a context current
+    per call, so a process holding two (a farm worker's shared one beside a caller's) may run one's
+    calls in the other; objects are cached per native context so they are never used across them."""
+    global _egl
+    if _egl is None:
+        try:
+            import ctypes
+
+            lib = ctypes.CDLL("libEGL.so.1")
+            lib.eglGetCurrentContext.restype = ctypes.c_void_p
+            _egl = lib.eglGetCurrentContext
+        except OSError:
+            _egl = False
+    return int(_egl() or 0) if _egl else 0
+
+
+_egl = None
+
+
 def _objects(ctx) -> dict:
-    d = _cache.get(ctx)
-    if d is None:
-        d = _cache[ctx] = {}
-    return d
+    per_ctx = _cache.get(ctx)
+    if per_ctx is None:
+        per_ctx = _cache[ctx] = {}
+    return per_ctx.setdefault(_current_native(), {})
 
 
 def program(ctx, key: str, **kwargs):

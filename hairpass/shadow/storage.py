@@ -3,10 +3,11 @@
 OpenEXR's Python bindings (3.x) write deep data, so a deep map is a ``deepscanline`` part: each texel's
 samples are its nodes, nearest first, with channels
 
-* ``Z`` (float32): the node's depth from the light, world units (as deep compositors read it);
+* ``Z`` (float32): the vertex's depth from the light, world units (as deep compositors read it);
 * ``V`` (float32): the visibility at that depth; V is linear in Z between samples (two samples at one
-  Z are a step). This is not OpenEXR's own meaning of deep alpha, so it is named V, not A;
-* ``hpNode`` (uint32): the node as stored (depth24 << 8 | value8), which the loader reads back exactly.
+  Z are a step), 1 before the first. This is not OpenEXR's own meaning of deep alpha, so it is named V;
+* ``hpNode`` (uint32): the node as stored (depth23 << 9 | step << 8 | value8), which the loader reads
+  back exactly; a step node is two samples (V before, V after), the first with hpNode = 0xFFFFFFFF.
 
 A depth map is a flat part with ``Z`` (+inf where nothing); an opacity map a flat part with ``Z`` (the
 nearest hair), ``skinZ`` and ``tau0``..``tau3`` (each layer's optical depth). Every part carries the
@@ -22,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..files import atomic_path
-from .deep import decode
+from .deep import HOLD, vertices
 from .lightspace import LightFrame
 from .maps import LightMap, ShadowMaps
 
@@ -53,12 +54,12 @@ def save(path, maps: ShadowMaps, key: str = ""):
         if m.mode == "deep":
             header.update(type=OpenEXR.deepscanline, compression=OpenEXR.ZIPS_COMPRESSION)
             off, cnt = m.index[..., 0].reshape(-1).astype(np.int64), m.index[..., 1].reshape(-1).astype(np.int64)
-            order = np.argsort(off, kind="stable")   # the pool is in texel order; split it by counts
-            assert np.array_equal(order, np.arange(len(off))) or not cnt.any()
-            z, v = decode(m.pool, m.frame)
-            cuts = np.cumsum(cnt)[:-1]
+            # the pool is in texel order: split it by counts
+            assert not cnt.any() or np.array_equal(off[cnt > 0], (np.cumsum(cnt) - cnt)[cnt > 0])
+            z, v, node, per_texel = vertices(m.pool, m.frame, cnt)
+            cuts = np.cumsum(per_texel)[:-1]
             chans = {}
-            for name, arr in (("Z", z.astype(np.float32)), ("V", v.astype(np.float32)), ("hpNode", m.pool)):
+            for name, arr in (("Z", z.astype(np.float32)), ("V", v.astype(np.float32)), ("hpNode", node)):
                 cell = np.empty(res * res, dtype=object)
                 cell[:] = np.split(arr, cuts)
                 chans[name] = cell.reshape(res, res)
@@ -107,7 +108,7 @@ def load(path, ctx=None, key: str | None = None) -> ShadowMaps:
                      layers=np.array(d["layers"], np.float32))
         ch = part.channels
         if d["mode"] == "deep":
-            cells = ch["hpNode"].pixels.reshape(-1)
+            cells = [c[c != HOLD] if c is not None else None for c in ch["hpNode"].pixels.reshape(-1)]
             cnt = np.fromiter((0 if c is None else len(c) for c in cells), np.int64, len(cells))
             pool = [c for c in cells if c is not None and len(c)]
             m.pool = np.concatenate(pool).astype(np.uint32) if pool else np.zeros(0, np.uint32)
