@@ -169,7 +169,8 @@ void main() {
         first = false;
     }
 
-    uint o = pix * uint(HP_CHANNELS);
+    // written row 0 at the top (the EXR's order), so the host's layers need no flip
+    uint o = uint((hp_tile.w - 1 - q.y) * hp_tile.z + q.x) * uint(HP_CHANNELS);
     hp_out[o + 0u] = beauty.r; hp_out[o + 1u] = beauty.g; hp_out[o + 2u] = beauty.b; hp_out[o + 3u] = beauty.a;
     for (int c = 0; c < 3; ++c) {
         hp_out[o + uint(HP_C_COLOUR + c)] = colour_sum[c];

@@ -181,8 +181,8 @@ class ResolvePass:
         self.out = ctx.buffer(reserve=max_pixels * channels * 4)
 
     def run(self, tile, into: np.ndarray | None = None) -> np.ndarray:
-        """(h, w, channels) float32 of the tile (GL orientation: row 0 at the bottom), read into
-        ``into`` (a C-contiguous array of that shape) if given."""
+        """(h, w, channels) float32 of the tile, row 0 at the top, read into ``into`` (a
+        C-contiguous array of that shape) if given."""
         x, y, w, h = tile
         set_uniform(self.program, "hp_tile", (x, y, w, h))
         self.out.bind_to_storage_buffer(3)
@@ -200,7 +200,8 @@ class ResolvePass:
 
 def render_tiles(ctx, fbo, ribbons, lists: FragmentLists, resolve: ResolvePass, n_hairs: int, resolution,
                  tiles, chunk: int) -> tuple[np.ndarray, TileStats]:
-    """Draw and resolve every tile; (H, W, channels) float32 in GL orientation, and the statistics."""
+    """Draw and resolve every tile (x, y, w, h: GL pixels, y up); (H, W, channels) float32 with row 0
+    at the top, and the statistics."""
     W, H = resolution
     out = np.zeros((H, W, resolve.channels), np.float32)
     stats = TileStats()
@@ -224,10 +225,11 @@ def render_tiles(ctx, fbo, ribbons, lists: FragmentLists, resolve: ResolvePass, 
             stats.redone += 1
             todo.extend(reversed(parts))
             continue
+        rows = slice(H - y - h, H - y)
         if w == W:   # a band the full width: read straight into the frame
-            resolve.run(tile, out[y:y + h])
+            resolve.run(tile, out[rows])
         else:
-            out[y:y + h, x:x + w] = resolve.run(tile)
+            out[rows, x:x + w] = resolve.run(tile)
         stats.tiles += 1
         stats.fragments += n
         stats.max_fragments = max(stats.max_fragments, n)

@@ -39,17 +39,18 @@ def layer_names(scene, extra=("tangent", "position", "normal", "v")) -> list[str
 
 
 def split_layers(scene, hair: np.ndarray, skin: dict, extra) -> dict[str, np.ndarray]:
-    """Layers (row 0 at the top) from the resolve's (H, W, C) and the skin's arrays (GL orientation)."""
+    """Layers (row 0 at the top) from the resolve's (H, W, C) (row 0 at the top already: the hair
+    layers are views of it, not copies) and the skin's arrays (GL orientation: flipped here)."""
     flip = lambda a: np.ascontiguousarray(a[::-1])
     layers = {}
     for name, (c, n) in HAIR.items():
         if name in ("tangent", "position", "normal", "v") and name not in extra:
             continue
-        layers[name] = flip(hair[..., c:c + n])
+        layers[name] = hair[..., c:c + n]
     for i, l in enumerate(scene.lights):
         for kind, (c, n) in PER_LIGHT_LAYERS.items():
             c0 = LIGHT_BASE + PER_LIGHT * i + c
-            layers[f"{kind}_{l.name}"] = flip(hair[..., c0:c0 + n])
+            layers[f"{kind}_{l.name}"] = hair[..., c0:c0 + n]
     for name, a in skin.items():
         layers[name] = flip(a)
     order = layer_names(scene, extra)
