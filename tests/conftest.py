@@ -12,11 +12,11 @@ DATA = ROOT.parent / "shared" / "data"  # real files from outside the project (m
 
 @pytest.fixture(scope="session")
 def gl_session():
-    from hairpass.gl import create_context
+    """The process's one EGL context — the same one the stages use when given no context (a second
+    standalone context would become current behind the first one's back)."""
+    from hairpass.gl import shared_context
 
-    ctx = create_context()
-    yield ctx
-    ctx.release()
+    return shared_context()
 
 
 @pytest.fixture
