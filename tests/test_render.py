@@ -254,3 +254,47 @@ def test_hair_opacity_multiplies(tmp_path):
     ref = hairfile.read(path)
     assert len(got) == len(ref) > 0
     assert np.allclose(got.opacity, ref.opacity * [0.5, 0.25])
+
+
+def test_shadow_lookup_compiled_out_only_for_unshadowed_lights(gl, monkeypatch):
+    # light 0 casts a deep shadow, light 1 none: the resolve compiles light 1's lookup out, which
+    # must give exactly what the runtime lookup gives (visibility 1), and light 0's must still shadow
+    from hairpass.render import frame as frame_mod
+
+    sc = make_scene(lights=2)
+    lights = list(sc.lights)
+    lights[0] = replace(lights[0], shadow="deep")
+    sc = replace(sc, lights=lights)
+    hairs = random_hairs(400, opacity=0.8)
+    seen = []
+    real = frame_mod._shadowed
+    monkeypatch.setattr(frame_mod, "_shadowed", lambda s: seen.append(real(s)) or seen[-1])
+    compiled = render_frame(sc, ctx=gl, hairs=hairs)
+    assert seen == [0b01]
+    monkeypatch.setattr(frame_mod, "_shadowed", lambda s: 0xFFFF)   # every lookup at run time
+    runtime = render_frame(sc, ctx=gl, hairs=hairs)
+    for name in compiled.layers:
+        assert np.array_equal(compiled.layers[name], runtime.layers[name]), name
+    shadow0, shadow1 = compiled.layers["shadow_l0"], compiled.layers["shadow_l1"]
+    assert shadow0.max() > 0.1 and not shadow1.any()
+
+
+def test_shading_maps_compiled_in_give_the_runtime_flags_pixels(gl, tmp_path, monkeypatch):
+    # the resolve compiles the bound maps' flags in (absent maps' lookups vanish); with maps bound it
+    # must give exactly what the uniform flags give, and the maps must show
+    from hairpass.render import oit
+
+    rng = np.random.default_rng(4)
+    exr.write(tmp_path / "colour.exr", {"": rng.uniform(0.2, 1.0, (8, 8, 3)).astype(np.float32)})
+    exr.write(tmp_path / "ks.exr", {"Y": rng.uniform(0.0, 1.0, (8, 8, 1)).astype(np.float32)})
+    sc = make_scene(shading={"colour_map": str(tmp_path / "colour.exr"), "ks_map": str(tmp_path / "ks.exr")})
+    hairs = replace(random_hairs(200), surface_uv=rng.uniform(0, 1, (200, 2)).astype(np.float32))
+    compiled = render_frame(sc, ctx=gl, hairs=hairs)
+    plain = render_frame(make_scene(), ctx=gl, hairs=hairs)
+    real = oit.ResolvePass
+    monkeypatch.setattr(oit, "ResolvePass", lambda *a, **k: real(*a, **{**k, "map_flags": None}))
+    runtime = render_frame(sc, ctx=gl, hairs=hairs)
+    for name in compiled.layers:
+        assert np.array_equal(compiled.layers[name], runtime.layers[name]), name
+    assert np.abs(compiled.layers["colour"] - plain.layers["colour"]).max() > 0.05
+    assert np.abs(compiled.layers["specular_l0"] - plain.layers["specular_l0"]).max() > 0.01

@@ -5,10 +5,10 @@
 | ``min_width`` | float | 1.0 | thinnest ribbon drawn, pixels; thinner hair is drawn this wide with its opacity lowered by the same factor (coverage kept) |
 | ``segment_px`` | float | 6.0 | target projected length of one tessellated segment, pixels |
 | ``max_segments`` | int | 16 | most segments per hair (1..32) |
-| ``pool_mb`` | float | 128 | fragment pool per tile, MiB (16 bytes a fragment); capped by the driver's largest storage buffer. A tile that overflows it is split and rendered again |
+| ``pool_mb`` | float | 128 | fragment pool per tile, MiB (16 bytes a fragment); capped by the driver's largest storage buffer. Tiles are planned from a host estimate so that none should overflow; one that does is split and rendered again |
 | ``tile`` | int | 0 | largest tile side, pixels (0: as large as the pool and output buffers allow) |
 | ``chunk`` | int | 262144 | hairs uploaded and drawn per chunk |
-| ``batch`` | int | 16 | fragments one resolve pass sorts per pixel; deeper lists take more passes (never dropped) |
+| ``batch`` | int | 16 | fragments one resolve pass sorts per pixel (rounded up to a multiple of 8); deeper lists take more passes (never dropped) |
 | ``min_transmittance`` | float | 0.001 | the resolve stops blending a pixel once less light than this gets through its nearer hair (what it skips adds less than this to any pass); 0: blend every fragment |
 | ``depth_bias`` | float | 0.5 | hair depth moved toward the eye by this many hair widths before the skin holdout test (the front of the hair's cylinder: roots on the skin are not hidden by it) |
 | ``layers`` | list | ["tangent", "position", "normal", "v"] | extra layers written beside the contract's passes |
@@ -30,7 +30,7 @@ SCHEMA: dict[str, tuple] = {
     "pool_mb": ("float", 128.0, "fragment pool per tile, MiB; an overflowing tile is split and redone"),
     "tile": ("int", 0, "largest tile side in pixels (0: as large as memory allows)"),
     "chunk": ("int", 262144, "hairs uploaded and drawn per chunk"),
-    "batch": ("int", 16, "fragments sorted per resolve pass per pixel (deeper lists: more passes)"),
+    "batch": ("int", 16, "fragments sorted per resolve pass per pixel, rounded up to a multiple of 8 (deeper lists: more passes)"),
     "min_transmittance": ("float", 1e-3, "stop blending a pixel below this transmittance (0: never)"),
     "depth_bias": ("float", 0.5, "hair depth moved toward the eye by this many widths for the skin holdout"),
     "layers": ("strlist", list(EXTRA_LAYERS), "extra layers: tangent, position, normal, v"),
