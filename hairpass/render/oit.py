@@ -86,7 +86,8 @@ def plan_tiles_estimated(W: int, H: int, max_pixels: int, capacity: int, estimat
                          max_side: int = 0, margin: float = 1.15) -> list[tuple[int, int, int, int]]:
     """Tiles covering W x H, each at most ``max_pixels`` (and ``max_side``) and, by ``estimate``, at
     most ``capacity / margin`` fragments: cut along the longer side where the estimated fragments
-    divide evenly, so that no tile should overflow and be rendered again (one that does still is)."""
+    divide evenly (strips, or a grid where that makes the cuts shorter), so that no tile should
+    overflow and be rendered again (one that does still is)."""
     budget = capacity / margin
     out = []
     todo = plan_tiles(W, H, W * H, max_side)
@@ -98,8 +99,10 @@ def plan_tiles_estimated(W: int, H: int, max_pixels: int, capacity: int, estimat
             out.append(tile)
             continue
         along_x = w >= h
-        n = w if along_x else h
-        k = min(k, n)
+        n, other = (w, h) if along_x else (h, w)
+        # pieces along the longer side: as many as keep the total length of the cuts (where hairs
+        # are drawn twice) least, if each piece is then cut in ceil(k / p) across
+        k = min(min(range(1, k + 1), key=lambda p: ((p - 1) * other + (-(-k // p) - 1) * n, -p)), n)
         pos = np.arange(n + 1)
         if along_x:
             cum = estimate.below(x + pos, y + h) - estimate.below(x + pos, y)
