@@ -3,15 +3,18 @@
 // into every pass with the same weights (DESIGN pass table, docs/render.md):
 //   w_i = a_i prod_{j nearer} (1 - a_j),   A = sum w_i,
 //   RGB = sum_i w_i sum_l (diffuse_il colour_i + specular_il) V_il,   pass_X = sum_i w_i X_i.
-// Shading is deferred to here: a node carries only (distance, hair, v, alpha), so a pixel shades
+// Shading is deferred to here: a node carries only (distance, hair, v|alpha), so a pixel shades
 // only the fragments it sees and the pool stays 16 bytes a fragment.
 //
 // Fragments behind the point where the transmittance falls to hp_min_transmittance ([render]
 // min_transmittance, default 1e-3; 0 blends every one) add less than that to any pass and are skipped.
 //
-// Order: the key (distance bits, hair id, node) is a total order that does not depend on the order
-// the rasteriser appended the fragments. Lists longer than HP_KEYS are done in several passes,
-// each taking the HP_KEYS nearest keys after the last one blended: any depth complexity, no drop.
+// Order: the key (distance bits, hair id, packed v|alpha, node) is a total order. Its first three
+// words are the fragment's content, so fragments sort by content alone; the node index (the order
+// the rasteriser or the atomics appended them, which varies run to run on a GPU) only breaks ties
+// between fragments identical in all three, which blend to the same pixel in either order. Lists
+// longer than HP_KEYS are done in several passes, each taking the HP_KEYS smallest keys after the
+// last one blended: any depth complexity, no drop.
 //
 // Speed (llvmpipe runs 8 invocations in the lanes of one SIMD register and executes every branch a
 // lane takes for all 8, masked): the sorted keys live in registers, i.e. every index into them is a
@@ -52,18 +55,23 @@ uniform float hp_min_transmittance;   // stop once less than this much light get
 #define HP_KEYS (((HP_BATCH + 7) / 8) * 8)
 #define HP_EMPTY 0xFFFFFFFFu
 
-// the key (d, h, n) takes slot i if it is smaller than the key there, which moves on in its stead
+// key a < key b, lexicographically on (distance bits, hair, v|alpha, node)
+#define HP_KEY_LT(ad, ah, az, an, bd, bh, bz, bn) \
+    ((ad) < (bd) || ((ad) == (bd) && ((ah) < (bh) || ((ah) == (bh) && \
+     ((az) < (bz) || ((az) == (bz) && (an) < (bn)))))))
+// the key (d, h, z, n) takes slot i if it is smaller than the key there, which moves on in its stead
 #define HP_INSERT(i) { \
-    bool lt = d < kd[i] || (d == kd[i] && (h < kh[i] || (h == kh[i] && n < kn[i]))); \
-    uint td = kd[i], th = kh[i], tn = kn[i]; \
-    kd[i] = lt ? d : td; kh[i] = lt ? h : th; kn[i] = lt ? n : tn; \
-    d = lt ? td : d; h = lt ? th : h; n = lt ? tn : n; }
+    bool lt = HP_KEY_LT(d, h, z, n, kd[i], kh[i], kz[i], kn[i]); \
+    uint td = kd[i], th = kh[i], tz = kz[i], tn = kn[i]; \
+    kd[i] = lt ? d : td; kh[i] = lt ? h : th; kz[i] = lt ? z : tz; kn[i] = lt ? n : tn; \
+    d = lt ? td : d; h = lt ? th : h; z = lt ? tz : z; n = lt ? tn : n; }
 #define HP_INSERT8(i) HP_INSERT(i) HP_INSERT(i + 1) HP_INSERT(i + 2) HP_INSERT(i + 3) \
     HP_INSERT(i + 4) HP_INSERT(i + 5) HP_INSERT(i + 6) HP_INSERT(i + 7)
 #define HP_SHIFT8(i) kn[i] = kn[i + 1]; kn[i + 1] = kn[i + 2]; kn[i + 2] = kn[i + 3]; kn[i + 3] = kn[i + 4]; \
     kn[i + 4] = kn[i + 5]; kn[i + 5] = kn[i + 6]; kn[i + 6] = kn[i + 7]; kn[i + 7] = kn[i + 8];
 #define HP_CLEAR8(i) kd[i] = kd[i + 1] = kd[i + 2] = kd[i + 3] = kd[i + 4] = kd[i + 5] = kd[i + 6] = kd[i + 7] = HP_EMPTY; \
     kh[i] = kh[i + 1] = kh[i + 2] = kh[i + 3] = kh[i + 4] = kh[i + 5] = kh[i + 6] = kh[i + 7] = HP_EMPTY; \
+    kz[i] = kz[i + 1] = kz[i + 2] = kz[i + 3] = kz[i + 4] = kz[i + 5] = kz[i + 6] = kz[i + 7] = HP_EMPTY; \
     kn[i] = kn[i + 1] = kn[i + 2] = kn[i + 3] = kn[i + 4] = kn[i + 5] = kn[i + 6] = kn[i + 7] = HP_EMPTY;
 
 // HP_EACH8(M): M(0), M(8), ... up to HP_KEYS
@@ -105,26 +113,26 @@ void main() {
     float trans = 1.0;
     bool have_depth = false;
 
-    // keys as three parallel arrays (distance bits, hair, node + 1), nearest first
-    uint kd[HP_KEYS + 1], kh[HP_KEYS + 1], kn[HP_KEYS + 1];
-    uint ld = 0u, lh = 0u, ln = 0u;   // the last key of the previous pass
+    // keys as four parallel arrays (distance bits, hair, packed v|alpha, node + 1), smallest first
+    uint kd[HP_KEYS + 1], kh[HP_KEYS + 1], kz[HP_KEYS + 1], kn[HP_KEYS + 1];
+    uint ld = 0u, lh = 0u, lz = 0u, ln = 0u;   // the last key of the previous pass
     bool first = true;
     while (head != 0u && trans > hp_min_transmittance) {
         // the HP_KEYS smallest keys after the last one, sorted
         HP_EACH8(HP_CLEAR8)
-        kd[HP_KEYS] = HP_EMPTY; kh[HP_KEYS] = HP_EMPTY; kn[HP_KEYS] = HP_EMPTY;
+        kd[HP_KEYS] = HP_EMPTY; kh[HP_KEYS] = HP_EMPTY; kz[HP_KEYS] = HP_EMPTY; kn[HP_KEYS] = HP_EMPTY;
         int count = 0;
         for (uint next = head; next != 0u;) {
             uvec4 node = hp_nodes[next - 1u];
-            uint d = node.x, h = node.y, n = next;
+            uint d = node.x, h = node.y, z = node.z, n = next;
             next = node.w;
-            if (!first && !(ld < d || (ld == d && (lh < h || (lh == h && ln < n))))) continue;
+            if (!first && !HP_KEY_LT(ld, lh, lz, ln, d, h, z, n)) continue;
             count += 1;
             HP_EACH8(HP_INSERT8)
         }
         bool full = count >= HP_KEYS;
         if (full) {
-            ld = kd[HP_KEYS - 1]; lh = kh[HP_KEYS - 1]; ln = kn[HP_KEYS - 1];
+            ld = kd[HP_KEYS - 1]; lh = kh[HP_KEYS - 1]; lz = kz[HP_KEYS - 1]; ln = kn[HP_KEYS - 1];
         }
         for (count = min(count, HP_KEYS); count > 0 && trans > hp_min_transmittance; --count) {
             uint n = kn[0];

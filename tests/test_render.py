@@ -298,3 +298,60 @@ def test_shading_maps_compiled_in_give_the_runtime_flags_pixels(gl, tmp_path, mo
         assert np.array_equal(compiled.layers[name], runtime.layers[name]), name
     assert np.abs(compiled.layers["colour"] - plain.layers["colour"]).max() > 0.05
     assert np.abs(compiled.layers["specular_l0"] - plain.layers["specular_l0"]).max() > 0.01
+
+
+def test_fragments_at_one_distance_blend_in_content_order_whatever_the_append_order(gl, monkeypatch):
+    # On a GPU the node index (the append order of the atomics) changes run to run: fragments of one hair
+    # at the very same distance must blend in an order set by their content (packed v|alpha), not by the
+    # node index. The lists are written by hand here (one pixel, 12 fragments of hair 0 at one distance,
+    # two of them identical) in three append orders; batch=2 sorts 8 keys a pass, so the selection of
+    # "the smallest keys after the last one" across passes is exercised on these ties too.
+    from hairpass.render import oit
+
+    rng = np.random.default_rng(11)
+    q16 = lambda x: np.round(np.asarray(x) * 65535) / 65535     # noqa: E731 (unorm16, as packUnorm2x16)
+    v, a = q16(rng.uniform(0.0, 1.0, 12)), q16(rng.uniform(0.05, 0.3, 12))
+    v[7], a[7] = v[3], a[3]
+    z = (np.round(a * 65535).astype(np.uint32) << 16) | np.round(v * 65535).astype(np.uint32)
+    d = np.float32(4.0).view(np.uint32)
+    W, H, px, py = 16, 16, 3, 5
+
+    def lists_in(order):
+        nodes = np.zeros((len(order), 4), np.uint32)
+        for k, i in enumerate(order):      # node k (referred to as k + 1) holds fragment i
+            nodes[k] = (d, 0, z[i], k)     # next: the node before it (0 ends the list)
+        heads = np.zeros(W * H, np.uint32)
+        heads[py * W + px] = len(order)
+        return heads, nodes
+
+    real = oit.render_tiles
+    results = []
+    for order in (np.arange(12), np.arange(12)[::-1], rng.permutation(12)):
+        heads, nodes = lists_in(order)
+
+        def render_tiles(ctx, fbo, rib, lists, *args, heads=heads, nodes=nodes):
+            class Fake:     # draws no ribbon: appends the nodes above instead
+                def draw(self, *a):
+                    lists.heads.write(heads.tobytes())
+                    lists.nodes.write(nodes.tobytes())
+                    lists.counter.write(np.uint32(len(nodes)).tobytes())
+            return real(ctx, fbo, Fake(), lists, *args)
+
+        monkeypatch.setattr(oit, "render_tiles", render_tiles)
+        st = {}
+        results.append(render_frame(make_scene(res=(W, H)), ctx=gl, stats=st, hairs=Hairs.from_arrays(
+            straight([-0.5, 0.0, 0.0], [0.5, 0.0, 0.0]), width=[0.01, 0.01]),
+            settings=replace(RenderSettings(), batch=2, min_transmittance=0.0)))
+        assert st["tiles"] == 1 and st["fragments"] == 12
+    for img in results[1:]:
+        for name in results[0].layers:
+            assert np.array_equal(results[0].layers[name], img.layers[name]), name
+    # front to back in the order of (alpha, v) — z's high and low halves — each fragment exactly once
+    s = np.argsort(z, kind="stable")
+    w = a[s] * np.cumprod(np.r_[1.0, 1.0 - a[s][:-1]])
+    row = H - 1 - py
+    assert alpha(results[0])[row, px] == pytest.approx(w.sum(), abs=1e-5)
+    assert results[0].layers["v"][row, px, 0] == pytest.approx(np.sum(w * v[s]), abs=1e-5)
+    append = np.arange(12)[::-1]           # the list walked from its head: the last appended first
+    w_append = a[append] * np.cumprod(np.r_[1.0, 1.0 - a[append][:-1]])
+    assert abs(np.sum(w_append * v[append]) - np.sum(w * v[s])) > 1e-3   # the order does matter here
