@@ -203,7 +203,11 @@ class Hairs:
     @staticmethod
     def from_arrays(P, width=None, colour=None, opacity=None, surface_normal=None, surface_uv=None,
                     triangle_id=None, rand=None) -> "Hairs":
-        """Build hairs from whatever a source has, filling the rest with neutral values."""
+        """Build hairs from whatever a source has, filling the rest with neutral values.
+
+        Without ``rand`` each hair gets a stable uniform number from its index (``hairpass.random``).
+        """
+        from .random import uniform
         P = np.ascontiguousarray(P, np.float32).reshape(-1, 4, 3)
         H = len(P)
 
@@ -219,5 +223,4 @@ class Hairs:
         return Hairs(P=P, width=arr(width, (2,), 0.001), colour=arr(colour, (2, 3), 0.5),
                      opacity=arr(opacity, (2,), 1.0), surface_normal=arr(n, (3,), 0.0),
                      surface_uv=arr(surface_uv, (2,), 0.0), triangle_id=arr(triangle_id, (), -1, np.int64),
-                     rand=arr(rand, (), 0.5) if rand is not None else
-                     (np.arange(H, dtype=np.uint64) * np.uint64(0x9E3779B97F4A7C15) >> np.uint64(40)).astype(np.float32) / np.float32(1 << 24))
+                     rand=arr(rand, (), 0.5) if rand is not None else uniform(np.arange(H), "curves"))

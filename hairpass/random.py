@@ -35,6 +35,7 @@ STREAMS = {
     "length": 1, "bend": 2, "twist": 3, "orientation": 4, "colour": 5,
     "guard_count": 16, "guard_a": 17, "guard_b": 18, "guard_length": 19, "guard_bend": 20,
     "guard_twist": 21, "guard_orientation": 22,
+    "curves": 32,  # Hairs.rand of hair from other tools (HAIR, USD, RIB files), by hair index
 }
 
 
