@@ -67,8 +67,10 @@ def _points(hairs, skin) -> tuple[np.ndarray, float]:
 
 
 def build_light(ctx, light, hairs, skin=None, options: dict | None = None, geom=None,
-                skin_tex=None, mode: str | None = None) -> LightMap:
-    """One light's map. ``mode`` overrides ``light.shadow`` (benchmarks compare modes on one scene)."""
+                skin_tex=None, mode: str | None = None, cull: bool = True) -> LightMap:
+    """One light's map. ``mode`` overrides ``light.shadow`` (benchmarks compare modes on one scene);
+    ``cull=False`` turns off the deep build's culling behind the skin (the same map, slower: tests and
+    the benchmark compare the two)."""
     opts = {**DEFAULTS, **(options or {})}
     mode = mode or light.shadow
     m = LightMap(light.name, mode, None, float(opts["shadow_bias"]), 2.0 * float(opts["shadow_bias"]),
@@ -87,7 +89,7 @@ def build_light(ctx, light, hairs, skin=None, options: dict | None = None, geom=
             skin_tex = raster.nearest_depth(ctx, geom, m.frame, "skin")
         if mode == "deep":
             r = deep.build(ctx, geom, m.frame, m.eps, skin_tex, key=(light.name, m.frame.resolution),
-                           estimate=deep.estimate_fragments(hairs, m.frame))
+                           estimate=deep.estimate_fragments(hairs, m.frame), cull=cull)
             m.index, m.pool = r.index, r.pool
             m.stats.update(fragments=r.fragments, passes=r.passes, nodes=int(len(r.pool)))
         elif mode == "depth":

@@ -2,6 +2,10 @@
 
 1. Raster: every hair fragment seen from the light is appended to its texel's linked list with its
    depth, opacity and the mask of the texel's 16 samples it covers (``glsl/shadow_deep.frag.glsl``).
+   With skin, the pass has a depth buffer holding the skin's depth plus a margin
+   (``glsl/shadow_cull.frag.glsl``) and the depth test on, writes off: fragments behind the skin are
+   culled before the fragment shader runs (the resolve would ignore them; it still cuts at the skin
+   exactly, so the nodes are the same as without culling).
    The fragment arrays' size is checked after the pass: if fragments were dropped the pass runs again
    with arrays of the size counted; past the driver's storage-block limit the map is drawn in bands of
    rows (scissor), each resolved before the next is drawn.
@@ -35,6 +39,7 @@ from .lightspace import LightFrame
 log = logging.getLogger("hairpass.shadow")
 
 MAX_FRAGMENT_BYTES = 1 << 30   # per fragment array, at most (and at most the driver's block size)
+MAX_POOL_BYTES = 1 << 30       # the resolve's scratch pool, at most (and at most the driver's block size)
 BATCH = 32                     # fragments the resolve sorts at a time
 LOCAL = 32                     # nodes a texel keeps locally; longer texels get a second pass
 VALUE_QUANTUM = 1.0 / 255.0
@@ -46,6 +51,7 @@ TILE = 64                      # the resolve takes texels in tiles this wide (ll
 OVERFLOW = 0xFFFFFFFF          # the resolve's mark of a texel with more than LOCAL nodes
 END = 0xFFFFFFFF               # the end of a fragment list
 HOLD = 0xFFFFFFFF              # deep EXR: the V-before vertex of a step (not a node)
+CULL_MARGIN = 1e-4             # the cull's depth margin behind the skin, as a fraction of [zmin, zmax]
 
 # fragments counted at the last build, per (light name, resolution): the next frame's first guess
 _last_count: dict = {}
@@ -116,8 +122,11 @@ def estimate_fragments(hairs, frame: LightFrame) -> int:
 
 
 def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=None, key=None,
-          estimate: int | None = None) -> DeepResult:
+          estimate: int | None = None, cull: bool = True) -> DeepResult:
     """The deep map of one light. ``skin_tex``: the skin's nearest-depth texture or None.
+
+    ``cull``: hair fragments behind the skin are culled by the depth test before they are stored
+    (the same nodes, fewer fragments; ``False`` only to compare, in tests and the benchmark).
 
     Every GPU buffer stays within the driver's storage-block limit (128 MiB on llvmpipe): the map is
     drawn in bands of rows small enough for the heads, the fragment arrays and the node pool.
@@ -134,11 +143,14 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
     buffers = _Buffers(ctx, max_rows * res, capacity)
     index = np.zeros((res, res, 2), np.uint32)
     pools, total, n_frag, passes, most = [], 0, 0, 0, 0
+    depth = None
     try:
+        if cull and skin_tex is not None:
+            depth = _cull_depth(ctx, frame, skin_tex)
         while bands:
             y0, y1 = bands.pop(0)
             passes += 1
-            count = _raster(ctx, geom, frame, buffers, y0, y1)
+            count = _raster(ctx, geom, frame, buffers, y0, y1, depth)
             most = max(most, count)
             if count > buffers.capacity:
                 if count <= cap_max:
@@ -171,6 +183,8 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
                 raise RenderError("deep shadow map: more than 2^32 nodes; lower shadow_resolution")
     finally:
         buffers.release()
+        if depth is not None:
+            depth.release()
     if key is not None:
         _last_count[key] = n_frag
     pool = np.concatenate(pools) if pools else np.zeros(0, np.uint32)
@@ -207,7 +221,38 @@ class _Buffers:
         self.arrays = []
 
 
-def _raster(ctx, geom, frame, buffers, y0, y1) -> int:
+def _cull_depth(ctx, frame: LightFrame, skin_tex):
+    """A depth renderbuffer of the map's size: the skin's depth plus ``CULL_MARGIN`` of the depth range,
+    in the ribbons' window depth (``glsl/shadow_cull.frag.glsl``), 1 where there is no skin. The margin
+    covers the rounding between a fragment's window depth (24 bits) and its linear depth."""
+    import moderngl
+
+    res = frame.resolution
+    depth = ctx.depth_renderbuffer((res, res))
+    fbo = ctx.framebuffer(depth_attachment=depth)
+    prog = raster.program(ctx, "cull-depth", vertex="shadow_cull.vert.glsl", fragment="shadow_cull.frag.glsl")
+    raster.set_frame(prog, frame)
+    raster.set_uniform(prog, "hp_sm_skin", 0)
+    raster.set_uniform(prog, "hp_sm_margin", float(CULL_MARGIN * (frame.zmax - frame.zmin)))
+    d = raster._objects(ctx)
+    if "cull-vao" not in d:
+        d["cull-vao"] = ctx.vertex_array(prog, [])
+    fbo.use()
+    fbo.clear(depth=1.0)
+    ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+    ctx.enable(moderngl.DEPTH_TEST)
+    ctx.depth_func = "1"   # always: every texel gets the skin's value
+    skin_tex.use(0)
+    d["cull-vao"].render(moderngl.TRIANGLES, vertices=3)
+    ctx.depth_func = "<"
+    ctx.disable(moderngl.DEPTH_TEST)
+    raster.release_framebuffer(ctx, fbo)
+    return depth
+
+
+def _raster(ctx, geom, frame, buffers, y0, y1, depth=None) -> int:
+    """Draw the band of rows [y0, y1) into the fragment lists -> fragments counted. ``depth``: the
+    cull's depth buffer (:func:`_cull_depth`) or None."""
     import moderngl
 
     res = frame.resolution
@@ -220,16 +265,32 @@ def _raster(ctx, geom, frame, buffers, y0, y1) -> int:
     raster.set_uniform(prog, "hp_sm_capacity", int(buffers.capacity))
     raster.set_uniform(prog, "hp_sm_ires", int(res))
     raster.set_uniform(prog, "hp_sm_row0", int(y0))
-    fbo = ctx.empty_framebuffer((res, res))
+    ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+    if depth is None:
+        fbo = ctx.empty_framebuffer((res, res))
+    else:   # culled behind the skin: test against the skin's depth, never write it
+        fbo = ctx.framebuffer(depth_attachment=depth)
+        fbo.depth_mask = False
     fbo.use()
     fbo.scissor = (0, y0, res, y1 - y0)
-    ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+    if depth is not None:
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = "<="
     buffers.bind()
     geom.draw_hair(prog)
     ctx.memory_barrier()
+    if depth is not None:
+        ctx.depth_func = "<"
+        ctx.disable(moderngl.DEPTH_TEST)
     fbo.scissor = None
     raster.release_framebuffer(ctx, fbo)
     return int(np.frombuffer(buffers.counter.read(), np.uint32)[0])
+
+
+def pool_guess(n_frag: int, n_texels: int) -> int:
+    """The scratch pool's first size, in nodes: about one per fragment and a skin step per texel. A short
+    pool costs a second pass over the texels that did not fit, never a wrong map."""
+    return n_frag + 2 * n_texels
 
 
 def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
@@ -243,7 +304,8 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
     alloc = ctx.buffer(reserve=4)
     out = ctx.buffer(reserve=8 * n)
     redo = ctx.buffer(reserve=4)
-    capacity = int(min(max(n_frag // 2 + n, 1024), limit // 4))
+    pool_max = min(MAX_POOL_BYTES, limit) // 4
+    capacity = int(min(max(pool_guess(n_frag, n), 1024), pool_max))
     scratch = ctx.buffer(reserve=4 * capacity)
     dummy = None
     try:
@@ -258,7 +320,7 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
                             ("hp_sm_zmin", float(frame.zmin)), ("hp_sm_zscale", 1.0 / (frame.zmax - frame.zmin)),
                             ("hp_sm_eps", internal_eps(eps))):
             raster.set_uniform(prog, name, value)
-        while True:
+        def first_pass():
             alloc.clear()
             for b, unit in ((alloc, 2), (scratch, 5), (out, 6), (redo, 7)):
                 b.bind_to_storage_buffer(unit)
@@ -267,31 +329,54 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
             raster.set_uniform(prog, "hp_sm_n_redo", 0)
             raster.run_compute(prog, tiles * TILE * TILE)
             ctx.memory_barrier()
-            c = np.frombuffer(out.read(), np.uint32).reshape(n, 2)
-            long_ = np.nonzero(c[:, 0] == OVERFLOW)[0].astype(np.uint32)
-            if len(long_):
+            return np.frombuffer(out.read(), np.uint32).reshape(n, 2)
+
+        c = first_pass()
+        used = int(np.frombuffer(alloc.read(), np.uint32)[0])
+        # texels to resolve again, straight into the pool with their exact count: those of more than LOCAL
+        # nodes, and those whose room fell past the pool's end (the pool is grown, what fitted kept)
+        again = (c[:, 0] == OVERFLOW) | (c[:, 0].astype(np.int64) + c[:, 1] > capacity)
+        if again.any():
+            need = used + int(c[again, 1].sum())   # a lost texel's first room stays unused
+            if need > capacity and need > pool_max:   # grown, it would not fit: all again, exactly
+                total = int(c[:, 1].sum())
+                if total > pool_max:
+                    return None
+                log.debug("deep resolve: pool of %d short, %d nodes: resolved again", capacity, total)
+                scratch.release()
+                capacity = total
+                scratch = ctx.buffer(reserve=4 * capacity)
+                c = first_pass()
+                used = int(np.frombuffer(alloc.read(), np.uint32)[0])
+                again = c[:, 0] == OVERFLOW
+            elif need > capacity:
+                log.debug("deep resolve: pool of %d short: grown to %d", capacity, need)
+                grown = ctx.buffer(reserve=4 * need)
+                ctx.copy_buffer(grown, scratch, size=4 * min(used, capacity))
+                scratch.release()
+                scratch, capacity = grown, need
+            todo = np.nonzero(again)[0].astype(np.uint32)
+            if len(todo):
                 redo.release()
-                redo = ctx.buffer(long_.tobytes())
-                redo.bind_to_storage_buffer(7)
+                redo = ctx.buffer(todo.tobytes())
+                for b, unit in ((alloc, 2), (scratch, 5), (out, 6), (redo, 7)):
+                    b.bind_to_storage_buffer(unit)
+                raster.set_uniform(prog, "hp_sm_capacity", capacity)
                 raster.set_uniform(prog, "hp_sm_second_pass", 1)
-                raster.set_uniform(prog, "hp_sm_n_redo", len(long_))
-                raster.run_compute(prog, len(long_))
+                raster.set_uniform(prog, "hp_sm_n_redo", len(todo))
+                raster.run_compute(prog, len(todo))
                 ctx.memory_barrier()
                 c = np.frombuffer(out.read(), np.uint32).reshape(n, 2)
-            used = int(np.frombuffer(alloc.read(), np.uint32)[0])
-            if used <= capacity:
-                break
-            if used > limit // 4:
-                return None
-            capacity = used
-            scratch.release()
-            scratch = ctx.buffer(reserve=4 * capacity)
+                used = int(np.frombuffer(alloc.read(), np.uint32)[0])
+        if used > capacity:
+            raise RenderError(f"deep shadow resolve: {used} nodes allocated in a pool of {capacity}")
         cnt = c[:, 1]
         dst = np.zeros(n, np.uint32)
         np.cumsum(cnt[:-1], out=dst[1:])
         pool = np.zeros(0, np.uint32)
-        if used:
-            pool = _compact(ctx, out, dst, scratch, n, used)
+        total = int(cnt.sum(dtype=np.int64))
+        if total:
+            pool = _compact(ctx, out, dst, scratch, n, total)
     finally:
         for b in (alloc, out, redo, scratch):
             b.release()
@@ -301,10 +386,10 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
     return index, pool
 
 
-def _compact(ctx, out, dst: np.ndarray, scratch, n: int, used: int) -> np.ndarray:
+def _compact(ctx, out, dst: np.ndarray, scratch, n: int, total: int) -> np.ndarray:
     prog = raster.compute_program(ctx, "shadow_compact.comp.glsl")
     dst_buf = ctx.buffer(dst.tobytes())
-    pool = ctx.buffer(reserve=4 * used)
+    pool = ctx.buffer(reserve=4 * total)
     try:
         for b, unit in ((out, 0), (dst_buf, 1), (scratch, 2), (pool, 3)):
             b.bind_to_storage_buffer(unit)

@@ -1,0 +1,7 @@
+#version 430
+// shadow_cull.vert.glsl: one triangle covering the whole map (3 vertices, no attributes), for
+// shadow_cull.frag.glsl.
+void main() {
+    vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+    gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}

@@ -1,0 +1,84 @@
+"""The deep build's culling behind the skin: hair fragments hidden by the skin are removed by the depth
+test before they are stored, and the map is the same, node for node, as without it (distant and spot
+lights); a scratch pool guessed too small is grown without rerunning the whole resolve, same nodes."""
+
+import numpy as np
+import pytest
+
+from hairpass import scene as sc
+from hairpass import shadow
+from hairpass.model import Hairs
+from hairpass.shadow import deep
+
+from test_shadow_skin import sphere
+
+
+def fur(n=3000, r=0.5, length=0.06, seed=4):
+    """Bent fur all round a sphere: about half of it behind the sphere from any light."""
+    rng = np.random.default_rng(seed)
+    v = rng.normal(size=(n, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    comb = np.cross(v, [0.0, 1.0, 0.0]) + 1e-3
+    comb /= np.linalg.norm(comb, axis=1, keepdims=True)
+    root = v * r * 0.995
+    P = np.stack([root, root + v * length / 3, root + (v * 0.55 + comb * 0.25) * length,
+                  root + (v * 0.6 + comb * 0.7) * length], 1)
+    return Hairs.from_arrays(P, width=[0.003, 0.001], opacity=[0.8, 0.5], surface_normal=v)
+
+
+LIGHTS = {
+    "distant": {"name": "key", "type": "distant", "direction": [-0.4, -1.0, -0.3]},
+    "spot": {"name": "fill", "type": "spot", "position": [0.9, 1.4, 0.6], "direction": [-0.9, -1.4, -0.6],
+             "cone_angle": 50.0, "penumbra": 5.0},
+}
+
+
+@pytest.fixture(scope="module")
+def geometry():
+    return fur(), sphere()
+
+
+@pytest.mark.parametrize("light", ["distant", "spot"])
+@pytest.mark.parametrize("eps", [0.0, 0.01])
+def test_culled_build_has_the_same_nodes(gl, geometry, light, eps):
+    hairs, skin = geometry
+    s = sc.from_dict({"light": [{**LIGHTS[light], "shadow": "deep", "shadow_resolution": 160,
+                                 "shadow_error": eps}]})
+    opts = shadow.light_options(s, 0)
+    full = shadow.build_light(gl, s.lights[0], hairs, skin, opts, cull=False)
+    culled = shadow.build_light(gl, s.lights[0], hairs, skin, opts, cull=True)
+    assert np.array_equal(culled.index, full.index)
+    assert np.array_equal(culled.pool, full.pool)
+    # the far side's fur is gone before the lists: far fewer fragments, yet every node kept
+    assert culled.stats["fragments"] < 0.75 * full.stats["fragments"]
+
+
+def test_without_skin_nothing_is_culled(gl, geometry):
+    hairs, _ = geometry
+    s = sc.from_dict({"light": [{**LIGHTS["distant"], "shadow": "deep", "shadow_resolution": 96}]})
+    opts = shadow.light_options(s, 0)
+    full = shadow.build_light(gl, s.lights[0], hairs, None, opts, cull=False)
+    culled = shadow.build_light(gl, s.lights[0], hairs, None, opts, cull=True)
+    assert culled.stats["fragments"] == full.stats["fragments"]
+    assert np.array_equal(culled.index, full.index) and np.array_equal(culled.pool, full.pool)
+
+
+@pytest.mark.parametrize("guess", [0, 5000])
+@pytest.mark.parametrize("room", ["grown", "resolved again"])
+def test_a_short_pool_is_grown_with_the_same_nodes(gl, geometry, monkeypatch, caplog, guess, room):
+    """The scratch pool's first size too small: the texels that did not fit are resolved again into a
+    grown pool (what fitted is kept), or, where the grown pool would pass the buffer limit, the band
+    is resolved again with its exact count; the same nodes as a pool large enough at once."""
+    hairs, skin = geometry
+    s = sc.from_dict({"light": [{**LIGHTS["spot"], "shadow": "deep", "shadow_resolution": 128}]})
+    opts = shadow.light_options(s, 0)
+    ref = shadow.build_light(gl, s.lights[0], hairs, skin, opts)
+    nodes = ref.stats["nodes"]
+    assert nodes > 5000 + 1024   # the small guesses are short
+    monkeypatch.setattr(deep, "pool_guess", lambda n_frag, n: guess)
+    if room == "resolved again":   # a limit the exact pool fits, the grown one (twice as large) not
+        monkeypatch.setattr(deep, "MAX_POOL_BYTES", 4 * int(nodes * 1.2))
+    caplog.set_level("DEBUG", logger="hairpass.shadow")
+    short = shadow.build_light(gl, s.lights[0], hairs, skin, opts)
+    assert f"short: {room}" in caplog.text or f"short, {nodes} nodes: {room}" in caplog.text
+    assert np.array_equal(short.index, ref.index) and np.array_equal(short.pool, ref.pool)
