@@ -78,6 +78,7 @@ def test_a_short_pool_is_grown_with_the_same_nodes(gl, geometry, monkeypatch, ca
     monkeypatch.setattr(deep, "pool_guess", lambda n_frag, n: guess)
     if room == "resolved again":   # a limit the exact pool fits, the grown one (twice as large) not
         monkeypatch.setattr(deep, "MAX_POOL_BYTES", 4 * int(nodes * 1.2))
+    deep.release_buffers(gl)   # else the pool kept from the last build is used, large enough
     caplog.set_level("DEBUG", logger="hairpass.shadow")
     short = shadow.build_light(gl, s.lights[0], hairs, skin, opts)
     assert f"short: {room}" in caplog.text or f"short, {nodes} nodes: {room}" in caplog.text

@@ -191,22 +191,49 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
     return DeepResult(index, pool, n_frag, passes)
 
 
+def _buffer(ctx, name: str, nbytes: int):
+    """A work buffer of at least ``nbytes``, kept per context from one build to the next: a new buffer's
+    pages are zeroed by the system as they are first touched (hundreds of MB per 2048² build), a kept
+    one's are not. ``release_buffers(ctx)`` frees them."""
+    d = raster._objects(ctx).setdefault("deep-buffers", {})
+    b = d.get(name)
+    if b is None or b.size < nbytes:
+        if b is not None:
+            b.release()
+        b = d[name] = ctx.buffer(reserve=max(int(nbytes), 4))
+    return b
+
+
+def _replace_buffer(ctx, name: str, b):
+    """Keep ``b`` as the work buffer ``name`` (releasing the one kept before)."""
+    d = raster._objects(ctx).setdefault("deep-buffers", {})
+    old = d.get(name)
+    if old is not None and old is not b:
+        old.release()
+    d[name] = b
+
+
+def release_buffers(ctx):
+    """Free the work buffers the deep builds keep on ``ctx`` (they are made again when next needed)."""
+    for b in raster._objects(ctx).pop("deep-buffers", {}).values():
+        b.release()
+
+
 class _Buffers:
-    """The raster's per-band GPU buffers: heads, a counter, the fragments' three arrays."""
+    """The raster's per-band GPU buffers: heads, a counter, the fragments' three arrays (kept work
+    buffers, see :func:`_buffer`; ``capacity``: the fragments the shader may store)."""
 
     def __init__(self, ctx, n_texels: int, capacity: int):
         self.ctx = ctx
-        self.heads = ctx.buffer(reserve=n_texels * 4)
-        self.counter = ctx.buffer(reserve=4)
+        self.heads = _buffer(ctx, "heads", n_texels * 4)
+        self.counter = _buffer(ctx, "counter", 4)
         self.capacity = 0
         self.arrays = []
         self.grow(capacity)
 
     def grow(self, capacity: int):
-        for b in self.arrays:
-            b.release()
         self.capacity = int(capacity)
-        self.arrays = [self.ctx.buffer(reserve=self.capacity * 4) for _ in range(3)]   # next, depth, alpha|mask
+        self.arrays = [_buffer(self.ctx, name, self.capacity * 4) for name in ("next", "depth", "alpha-mask")]
 
     def bind(self):
         self.heads.bind_to_storage_buffer(0)
@@ -215,9 +242,7 @@ class _Buffers:
         self.arrays[1].bind_to_storage_buffer(3)
         self.arrays[2].bind_to_storage_buffer(4)
 
-    def release(self):
-        for b in [self.heads, self.counter] + self.arrays:
-            b.release()
+    def release(self):   # the buffers are kept for the next build
         self.arrays = []
 
 
@@ -302,11 +327,12 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
     prog = raster.compute_program(ctx, "shadow_resolve.comp.glsl",
                                   {"HP_SM_BATCH": BATCH, "HP_SM_LOCAL": LOCAL, "HP_SM_TILE": TILE})
     alloc = ctx.buffer(reserve=4)
-    out = ctx.buffer(reserve=8 * n)
+    out = _buffer(ctx, "out", 8 * n)
     redo = ctx.buffer(reserve=4)
     pool_max = min(MAX_POOL_BYTES, limit) // 4
     capacity = int(min(max(pool_guess(n_frag, n), 1024), pool_max))
-    scratch = ctx.buffer(reserve=4 * capacity)
+    scratch = _buffer(ctx, "scratch", 4 * capacity)
+    capacity = min(scratch.size // 4, pool_max)   # a kept pool may be larger than asked: all of it
     dummy = None
     try:
         buffers.bind()
@@ -329,7 +355,7 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
             raster.set_uniform(prog, "hp_sm_n_redo", 0)
             raster.run_compute(prog, tiles * TILE * TILE)
             ctx.memory_barrier()
-            return np.frombuffer(out.read(), np.uint32).reshape(n, 2)
+            return np.frombuffer(out.read(8 * n), np.uint32).reshape(n, 2)
 
         c = first_pass()
         used = int(np.frombuffer(alloc.read(), np.uint32)[0])
@@ -343,9 +369,8 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
                 if total > pool_max:
                     return None
                 log.debug("deep resolve: pool of %d short, %d nodes: resolved again", capacity, total)
-                scratch.release()
                 capacity = total
-                scratch = ctx.buffer(reserve=4 * capacity)
+                scratch = _buffer(ctx, "scratch", 4 * capacity)
                 c = first_pass()
                 used = int(np.frombuffer(alloc.read(), np.uint32)[0])
                 again = c[:, 0] == OVERFLOW
@@ -353,7 +378,7 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
                 log.debug("deep resolve: pool of %d short: grown to %d", capacity, need)
                 grown = ctx.buffer(reserve=4 * need)
                 ctx.copy_buffer(grown, scratch, size=4 * min(used, capacity))
-                scratch.release()
+                _replace_buffer(ctx, "scratch", grown)
                 scratch, capacity = grown, need
             todo = np.nonzero(again)[0].astype(np.uint32)
             if len(todo):
@@ -366,7 +391,7 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
                 raster.set_uniform(prog, "hp_sm_n_redo", len(todo))
                 raster.run_compute(prog, len(todo))
                 ctx.memory_barrier()
-                c = np.frombuffer(out.read(), np.uint32).reshape(n, 2)
+                c = np.frombuffer(out.read(8 * n), np.uint32).reshape(n, 2)
                 used = int(np.frombuffer(alloc.read(), np.uint32)[0])
         if used > capacity:
             raise RenderError(f"deep shadow resolve: {used} nodes allocated in a pool of {capacity}")
@@ -378,7 +403,7 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
         if total:
             pool = _compact(ctx, out, dst, scratch, n, total)
     finally:
-        for b in (alloc, out, redo, scratch):
+        for b in (alloc, redo):   # out and scratch are kept work buffers
             b.release()
         if dummy is not None:
             dummy.release()
@@ -388,18 +413,17 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
 
 def _compact(ctx, out, dst: np.ndarray, scratch, n: int, total: int) -> np.ndarray:
     prog = raster.compute_program(ctx, "shadow_compact.comp.glsl")
-    dst_buf = ctx.buffer(dst.tobytes())
-    pool = ctx.buffer(reserve=4 * total)
-    try:
-        for b, unit in ((out, 0), (dst_buf, 1), (scratch, 2), (pool, 3)):
-            b.bind_to_storage_buffer(unit)
-        raster.set_uniform(prog, "hp_sm_n", n)
-        raster.run_compute(prog, n)
-        ctx.memory_barrier()
-        return np.frombuffer(pool.read(), np.uint32).copy()
-    finally:
-        dst_buf.release()
-        pool.release()
+    dst_buf = _buffer(ctx, "dst", 4 * n)
+    dst_buf.write(np.ascontiguousarray(dst, np.uint32))
+    pool = _buffer(ctx, "pool", 4 * total)
+    for b, unit in ((out, 0), (dst_buf, 1), (scratch, 2), (pool, 3)):
+        b.bind_to_storage_buffer(unit)
+    raster.set_uniform(prog, "hp_sm_n", n)
+    raster.run_compute(prog, n)
+    ctx.memory_barrier()
+    nodes = np.empty(total, np.uint32)
+    pool.read_into(nodes, 4 * total)
+    return nodes
 
 
 def resolve_fragments(ctx, frame: LightFrame, texel, depth, alpha, mask, eps: float,
