@@ -16,10 +16,12 @@ log = logging.getLogger("hairpass.comp")
 
 
 def run(graph: Graph, frames: list[int] | None = None, output=None, png=None, display: str = "sRGB",
-        layers: tuple[str, ...] = ("",), proxy: float = 1.0, roi=None, progress: bool = True) -> list[Path]:
+        layers: tuple[str, ...] = ("",), proxy: float = 1.0, roi=None, progress: bool = True,
+        compression: str = "zip") -> list[Path]:
     """Evaluate ``graph`` for each frame (None: one still) and write the results.
 
-    ``output``: EXR file or pattern for the output node's ``layers``; ``png``: a preview of it through
+    ``output``: EXR file or pattern for the output node's ``layers`` (``compression``, lossless, as
+    hairpass.exr.LOSSLESS names them); ``png``: a preview of it through
     ``display``; besides these every Write node in the graph runs. Returns the files written. Each
     file is written whole or not at all, so a failed frame leaves the earlier ones intact.
     """
@@ -34,7 +36,7 @@ def run(graph: Graph, frames: list[int] | None = None, output=None, png=None, di
             p = graph.evaluate(frame=f, roi=roi, proxy=proxy)
             if output is not None:
                 path = frame_path(output, f)
-                write(p, path, {"layers": tuple(layers)})
+                write(p, path, {"layers": tuple(layers), "compression": compression})
                 written.append(path)
             if png is not None:
                 path = frame_path(png, f)

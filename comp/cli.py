@@ -24,6 +24,11 @@ def add_arguments(p):
     p.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                    help="change a parameter before running (VALUE is JSON, or a plain string)")
     p.add_argument("--proxy", type=float, default=1.0, help="evaluate at this scale, in (0, 1]")
+    p.add_argument("--compression", default="zip", metavar="NAME",
+                   help="-o's EXR compression, lossless: zip (default), zips, piz, rle, zstd (fast, needs "
+                        "OpenEXR >= 3.4 to read), none")
+    p.add_argument("--threads", type=int, default=None, metavar="N",
+                   help="threads computing strips of the picture (default: every core)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -60,6 +65,14 @@ def run(args) -> int:
         g = fileformat.load(args.graph)
     for s in args.set:
         _apply_set(g, s)
+    from hairpass.exr import LOSSLESS
+
+    if args.compression not in LOSSLESS:
+        raise GraphError(f"--compression {args.compression}: use a lossless one: {', '.join(LOSSLESS)}")
+    if args.threads is not None:
+        if args.threads < 1:
+            raise GraphError(f"--threads {args.threads}: give 1 or more")
+        g.threads = args.threads
     g.check()
     if args.save_graph:
         fileformat.save(g, args.save_graph)
@@ -69,7 +82,7 @@ def run(args) -> int:
         raise GraphError("nothing to write: give -o comp.####.exr (or --png, or a graph with Write nodes)")
     frames = parse_frames(args.frames) if args.frames else None
     written = batch.run(g, frames, args.output, args.png, args.display, proxy=args.proxy,
-                        progress=not args.no_progress)
+                        progress=not args.no_progress, compression=args.compression)
     if getattr(args, "verbose", False):
         for w in written:
             print(w, file=sys.stderr)

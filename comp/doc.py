@@ -42,7 +42,9 @@ def node_reference() -> str:
         cls = NODE_TYPES[name]
         doc = " ".join(inspect.getdoc(cls).split())
         ins = ", ".join(f"`{i}`" + (" (optional)" if i in cls.optional else "") for i in cls.inputs) or "none"
-        out += ["", f"#### {name}", "", doc, "", f"Inputs: {ins}."]
+        how = " Pointwise: computed in strips, in parallel." if cls.pointwise else \
+            " Whole: made once per frame, regions cut from it." if cls.whole else ""
+        out += ["", f"#### {name}", "", doc, "", f"Inputs: {ins}.{how}"]
         if cls.params:
             out += ["", "| parameter | type | default | range | meaning |", "|---|---|---|---|---|"]
             for p in cls.params:

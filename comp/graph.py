@@ -4,8 +4,17 @@ Evaluation pulls from the output: a node asks its inputs for the region it needs
 proxy scale asked for. Every (node, request) has a content hash made of the node's type, its
 parameters, the request (frame, region, proxy), what its source is (a Read's file size and mtime)
 and its inputs' hashes. Results sit in a bounded LRU cache keyed by that hash, so after one value
-changes only the nodes downstream of it are computed again (Gaffer's hash-then-compute, minus the
-threads). Cached arrays are made read-only: a node never writes into its inputs.
+changes only the nodes downstream of it are computed again (Gaffer's hash-then-compute). Cached
+arrays are made read-only: a node never writes into its inputs.
+
+Strips and threads: a chain of *pointwise* nodes (each output pixel made from the input pixels at the
+same place) is computed in horizontal strips of ``strip_rows`` rows, on ``threads`` threads (numpy
+lets go of the GIL inside its loops), and the strips are joined at the top of the chain. The nodes
+the chain stands on that are not pointwise (a Read, a Blur) are computed first, whole, and each strip
+takes its rows of them as views. A strip's intermediate results stay in the processor's cache, which
+is most of the gain on a machine with few cores. The result is the same, bit for bit, as computing
+every node on the whole region (a test checks it); the cache then holds strips, each under its own
+hash.
 """
 
 from __future__ import annotations
@@ -13,13 +22,16 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
+import threading
 from collections import Counter, OrderedDict
-from dataclasses import dataclass
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
 from hairpass.errors import InputError
 
-from .image import Box, Planes
+from .image import Box, Planes, crop, full_box, join_rows
 
 NODE_TYPES: dict[str, type["Node"]] = {}
 
@@ -152,6 +164,13 @@ class Node:
     optional: ClassVar[tuple[str, ...]] = ()
     params: ClassVar[tuple[Param, ...]] = ()
     cacheable: ClassVar[bool] = True
+    #: each output pixel depends only on the input pixels at the same place, every input is pulled with
+    #: the request it was given (``request`` is not overridden), and ``compute`` honours ``req.box``:
+    #: the graph may compute the node in strips, in parallel
+    pointwise: ClassVar[bool] = False
+    #: the node makes its whole picture at once (a file read): a region is cut from the whole result,
+    #: which is cached once, instead of being computed again for every region
+    whole: ClassVar[bool] = False
 
     def __init__(self, name: str | None = None, inputs: dict | None = None, **params):
         self.name = name
@@ -235,8 +254,13 @@ class Cache:
         self.bytes = 0
         self.hits = 0
         self.misses = 0
+        self._lock = threading.RLock()  # strips are computed on several threads
 
     def get(self, key: str) -> Planes | None:
+        with self._lock:
+            return self._get(key)
+
+    def _get(self, key: str) -> Planes | None:
         e = self._d.get(key)
         if e is None:
             self.misses += 1
@@ -250,6 +274,10 @@ class Cache:
         return e[0]
 
     def put(self, key: str, value: Planes, nbytes: int, slot=None) -> None:
+        with self._lock:
+            self._put(key, value, nbytes, slot)
+
+    def _put(self, key: str, value: Planes, nbytes: int, slot=None) -> None:
         if key in self._d or nbytes > self.max_bytes:
             return
         for a in value.layers.values():
@@ -274,10 +302,11 @@ class Cache:
             self._slots[slot].remove(key)
 
     def clear(self) -> None:
-        self._d.clear()
-        self._slots.clear()
-        self._slot_of.clear()
-        self.bytes = 0
+        with self._lock:
+            self._d.clear()
+            self._slots.clear()
+            self._slot_of.clear()
+            self.bytes = 0
 
     def __len__(self):
         return len(self._d)
@@ -285,14 +314,26 @@ class Cache:
 
 # --- the graph --------------------------------------------------------------------------------
 
-class Graph:
-    """Named nodes and the name of the output node. Build with :meth:`add`; run with :meth:`evaluate`."""
+#: rows per strip of a pointwise chain: small enough that a strip's planes stay in the processor's
+#: cache, large enough that numpy's per-call cost stays small beside the arithmetic
+STRIP_ROWS = 64
 
-    def __init__(self, cache: Cache | None = None):
+
+class Graph:
+    """Named nodes and the name of the output node. Build with :meth:`add`; run with :meth:`evaluate`.
+
+    ``threads``: how many strips are computed at once (default: the machine's cores); ``strip_rows``:
+    the strips' height (0: no strips, every node on the whole region).
+    """
+
+    def __init__(self, cache: Cache | None = None, threads: int | None = None, strip_rows: int = STRIP_ROWS):
         self.nodes: dict[str, Node] = {}
         self.output: str | None = None
         self.cache = cache if cache is not None else Cache()
         self.computed: Counter = Counter()  # node name -> times computed (not served by the cache)
+        self.threads = threads if threads is not None else (os.cpu_count() or 1)
+        self.strip_rows = strip_rows
+        self._lock = threading.Lock()
 
     def add(self, node, name: str | None = None, inputs: dict | None = None, **params) -> Node:
         """Add a node: an instance, a Node subclass or a type name, with its inputs and parameters.
@@ -427,23 +468,80 @@ class Graph:
         req = self._request(roi, proxy)
         return self._pull(name, Request(frame, req.box, req.proxy), {}, {})
 
-    def _pull(self, name: str, req: Request, hashes: dict, memo: dict) -> Planes:
+    def _pull(self, name: str, req: Request, hashes: dict, memo: dict, strip: Request | None = None) -> Planes:
+        """``strip``: the request this one is a strip of (None outside a strip)."""
+        node = self.nodes[name]
+        if strip is not None and not node.pointwise:
+            # below a strip: the node as the unsplit chain pulls it, then this strip's rows of it
+            return crop(self._pull(name, strip, hashes, memo), req.box)
+        if node.whole and req.box is not None:
+            whole = self._pull(name, replace(req, box=None), hashes, memo)
+            return crop(whole, req.box)
         key = self._hash(name, req, hashes)
         if key in memo:
             return memo[key]
-        node = self.nodes[name]
+        if strip is None and node.pointwise and self.strip_rows > 0:
+            out = self._pull_strips(name, req, hashes, memo)
+            if out is not None:
+                memo[key] = out
+                return out
         out = self.cache.get(key) if node.cacheable else None
         if out is None:
             inputs = {}
             for inp in node.inputs:
                 src = node.inputs_from.get(inp)
-                inputs[inp] = None if src is None else self._pull(src, node.request(inp, req), hashes, memo)
+                inputs[inp] = None if src is None else self._pull(src, node.request(inp, req), hashes, memo, strip)
             out = node.compute(req, inputs)
-            self.computed[name] += 1
+            with self._lock:
+                self.computed[name] += 1
             if node.cacheable:
                 self.cache.put(key, out, out.nbytes_new(inputs.values()), slot=(name, req))
         memo[key] = out
         return out
+
+    def _pull_strips(self, name: str, req: Request, hashes: dict, memo: dict) -> Planes | None:
+        """The pointwise chain ending at ``name`` in strips of rows (None if the region is one strip)."""
+        # what the chain stands on (not pointwise), computed first, whole, so the strips share it
+        below, seen, todo = [], set(), [name]
+        while todo:
+            n = todo.pop()
+            for src in self.nodes[n].inputs_from.values():
+                if src in seen:
+                    continue
+                seen.add(src)
+                (todo if self.nodes[src].pointwise else below).append(src)
+        for n in below:
+            self._pull(n, req, hashes, memo)
+        box = req.box
+        if box is None:
+            fmt = self._format(name, req, hashes, memo)
+            if fmt is None:
+                return None
+            box = full_box(fmt)
+        x0, y0, x1, y1 = box
+        if y1 - y0 <= self.strip_rows:
+            return None
+        rows = range(y0, y1, self.strip_rows)
+        reqs = [replace(req, box=(x0, r, x1, min(r + self.strip_rows, y1))) for r in rows]
+        pull = lambda r: self._pull(name, r, hashes, memo, strip=req)
+        if self.threads > 1:
+            with ThreadPoolExecutor(min(self.threads, len(reqs))) as pool:
+                parts = list(pool.map(pull, reqs))
+        else:
+            parts = [pull(r) for r in reqs]
+        out = join_rows(parts)
+        return out if req.box is not None else replace(out, box=full_box(out.format))
+
+    def _format(self, name: str, req: Request, hashes: dict, memo: dict):
+        """The picture size a pointwise chain makes: that of what it stands on (None: only sources)."""
+        for src in self.nodes[name].inputs_from.values():
+            if self.nodes[src].pointwise:
+                fmt = self._format(src, req, hashes, memo)
+                if fmt is not None:
+                    return fmt
+            else:
+                return self._pull(src, req, hashes, memo).format
+        return None
 
     def __eq__(self, other):
         from .fileformat import to_dict

@@ -144,3 +144,44 @@ def take_box(a: np.ndarray, have: Box, want: Box) -> np.ndarray:
     if inner[2] > inner[0] and inner[3] > inner[1]:
         out[:, inner[1] - want[1]: inner[3] - want[1], inner[0] - want[0]: inner[2] - want[0]] = src
     return out
+
+
+def crop(p: Planes, box: Box) -> Planes:
+    """The part ``box`` of a stream (views where the stream covers it, black beyond)."""
+    if box == p.box:
+        return p
+    return replace(p, layers={k: take_box(v, p.box, box) for k, v in p.layers.items()}, box=box)
+
+
+def join_rows(parts: list[Planes]) -> Planes:
+    """Strips of rows, top first, as one stream (the box from the first's top to the last's bottom).
+
+    A layer whose strips are consecutive views of one array (a layer passed through from a Read) is
+    given back as a view of that array; the others are joined into a new one.
+    """
+    first, last = parts[0], parts[-1]
+    box = (first.box[0], first.box[1], first.box[2], last.box[3])
+    layers = {}
+    for k in first.layers:
+        strips = [p.layers[k] for p in parts]
+        layers[k] = _adjoining(strips)
+        if layers[k] is None:
+            layers[k] = np.concatenate(strips, axis=1)
+    return replace(first, layers=layers, box=box)
+
+
+def _adjoining(strips: list[np.ndarray]) -> np.ndarray | None:
+    """The (C, Σh, w) view that the (C, h_i, w) ``strips`` are consecutive rows of, or None."""
+    base = strips[0].base
+    s0 = strips[0]
+    if base is None or any(a.base is not base or a.strides != s0.strides or a.shape[::2] != s0.shape[::2]
+                           for a in strips):
+        return None
+    at = s0.__array_interface__["data"][0]
+    for a in strips:
+        if a.__array_interface__["data"][0] != at:
+            return None
+        at += a.shape[1] * a.strides[1]
+    rows = sum(a.shape[1] for a in strips)
+    view = np.lib.stride_tricks.as_strided(s0, (s0.shape[0], rows, s0.shape[2]), s0.strides, writeable=False)
+    return view

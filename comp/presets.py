@@ -1,10 +1,12 @@
 """Presets: ready-made graphs. ``shake`` is the thesis' Shake tree (§6.5, Fig. 6.2), over hairpass passes.
 
-Per light l, on unpremultiplied passes (each divided by the beauty's A where A > 0):
+Per light l, on the premultiplied passes, with the colour and the shadow divided by the beauty's A
+(where A > 0) — premultiplied diffuse × unpremultiplied colour is premultiplied, so the light needs no
+division and the hair no premultiplication at the end:
 
-    lit_l = (diffuse_l × colour + specular_l) × (1 − shadow_l)      Multiply, Add, Brightness(value 0, mask shadow_l)
+    lit_l = (diffuse_l × colour/A + specular_l) × (1 − shadow_l/A)   Multiply, Add, Brightness(value 0, mask shadow_l/A)
 
-    hair  = premultiply(Σ_l lit_l) by A
+    hair  = Σ_l lit_l
     skin  = Σ_l skin_l × (1 − skin_shadow_l)                         (skin_<light> layers, premultiplied by skin.A)
           | skin.RGB × (1 − mean_l skin_shadow_l)                    (when the file has only the lit skin)
     out   = hair Over skin
@@ -52,11 +54,15 @@ def discover(path) -> tuple[list[str], str]:
     return lights, skin
 
 
-def _sum(g: Graph, names: list[str], prefix: str) -> str:
-    """Add the RGB of ``names`` (alpha from the first), as a chain of Add nodes."""
+def _sum(g: Graph, names: list[str], prefix: str, last: str | None = None) -> str:
+    """Add the RGB of ``names`` (alpha from the first), as a chain of Add nodes; the last one named
+    ``last`` if given (for one name: a Brightness of 1 by that name)."""
     acc = names[0]
     for i, n in enumerate(names[1:], 2):
-        acc = g.add("Add", f"{prefix}_sum{i}", {"fg": n, "bg": acc}, channels="rgb").name
+        name = last if last and i == len(names) else f"{prefix}_sum{i}"
+        acc = g.add("Add", name, {"fg": n, "bg": acc}, channels="rgb").name
+    if last and acc != last:
+        acc = g.add("Brightness", last, {"in": acc}, value=1.0).name
     return acc
 
 
@@ -64,10 +70,11 @@ def shake(input_pattern, lights: list[str] | None = None, skin: str | None = Non
     """The Shake tree over the passes in ``input_pattern`` (``out.####.exr``).
 
     ``lights`` and ``skin`` ("lights", "mean", "none") are read from the first input file's layer
-    names when not given. Node names: ``read``, ``colour``, per light ``diffuse_<l>``, ``specular_<l>``,
-    ``shadow_<l>`` (shuffles) and their ``*_un`` unpremultiplies, ``diffuse_colour_<l>`` (Multiply),
-    ``light_<l>`` (Add), ``bright_<l>`` (the Brightness masked by the shadow), ``hair`` (Premultiply),
-    ``skin_bright_<l>`` (or ``skin_bright``) for the skin, and ``over`` (the output).
+    names when not given. Node names: ``read``, ``colour`` and ``colour_un`` (its Unpremultiply), per
+    light ``diffuse_<l>``, ``specular_<l>``, ``shadow_<l>`` (shuffles), ``shadow_<l>_un``,
+    ``diffuse_colour_<l>`` (Multiply), ``light_<l>`` (Add), ``bright_<l>`` (the Brightness masked by
+    the shadow), ``hair`` (the lights' sum), ``skin_bright_<l>`` (or ``skin_bright``) for the skin,
+    and ``over`` (the output).
     """
     if lights is None or skin is None:
         f = first_file(input_pattern)
@@ -89,14 +96,14 @@ def shake(input_pattern, lights: list[str] | None = None, skin: str | None = Non
     for l in lights:
         for p, src in (("diffuse", f"diffuse_{l}"), ("specular", f"specular_{l}"), ("shadow", f"shadow_{l}.Y")):
             g.add("Shuffle", f"{p}_{l}", {"in": "read"}, **layer("read", src))
-            g.add("Unpremultiply", f"{p}_{l}_un", {"in": f"{p}_{l}"})
-        g.add("Multiply", f"diffuse_colour_{l}", {"fg": "colour_un", "bg": f"diffuse_{l}_un"}, channels="rgb")
-        g.add("Add", f"light_{l}", {"fg": f"specular_{l}_un", "bg": f"diffuse_colour_{l}"}, channels="rgb")
+        g.add("Unpremultiply", f"shadow_{l}_un", {"in": f"shadow_{l}"})
+        g.add("Multiply", f"diffuse_colour_{l}", {"fg": "colour_un", "bg": f"diffuse_{l}"}, channels="rgb")
+        g.add("Add", f"light_{l}", {"fg": f"specular_{l}", "bg": f"diffuse_colour_{l}"}, channels="rgb")
         # the thesis: "the shadow pass is used as a mask for the brightness" (value 0 = full shadow)
         g.add("Brightness", f"bright_{l}", {"in": f"light_{l}", "mask": f"shadow_{l}_un"},
               value=0.0, mask_channel="R")
         lit.append(f"bright_{l}")
-    g.add("Premultiply", "hair", {"in": _sum(g, lit, "hair")})
+    _sum(g, lit, "hair", last="hair")
     if skin == "none":
         g.output = "hair"
         return g
@@ -104,9 +111,9 @@ def shake(input_pattern, lights: list[str] | None = None, skin: str | None = Non
         parts = []
         for l in lights:
             g.add("Shuffle", f"skin_{l}", {"in": "read"}, **layer("read", f"skin_{l}", alpha="skin.A"))
-            g.add("Shuffle", f"skin_shadow_{l}", {"in": "read"}, **layer("read", f"skin_shadow_{l}.Y", "skin.A"))
-            g.add("Brightness", f"skin_bright_{l}", {"in": f"skin_{l}", "mask": f"skin_shadow_{l}"},
-                  value=0.0, mask_channel="R")
+            # the skin's shadow is not premultiplied: the mask is the read's channel itself
+            g.add("Brightness", f"skin_bright_{l}", {"in": f"skin_{l}", "mask": "read"},
+                  value=0.0, mask_channel=f"skin_shadow_{l}.Y")
             parts.append(f"skin_bright_{l}")
         skin_out = _sum(g, parts, "skin")
     else:

@@ -1,7 +1,10 @@
 """Multi-layer float EXR files, named as Nuke and OpenImageIO expect (``diffuse_key.R``).
 
-Written through OpenEXR's official bindings, lossless (ZIP by default; PIZ allowed; never DWA or
-B44, which are lossy), to a temporary name then renamed. Images in memory are (H, W) or (H, W, C)
+Written through OpenEXR's official bindings, lossless (ZIP by default; ZIPS, PIZ, RLE, ZSTD or none
+allowed; never DWA or B44, which are lossy), to a temporary name then renamed. ZSTD (OpenEXR ≥ 3.4)
+reads 2-4× and writes about 1.5× faster than ZIP (bench/bench_comp.py) and makes smaller files, but readers built on an
+older OpenEXR (most compositing packages today) cannot open it: it is for files hairpass itself reads
+back (the renderer's passes on their way to ``hairpass comp``), never the default. Images in memory are (H, W) or (H, W, C)
 float32 arrays with row 0 at the **top** of the picture.
 """
 
@@ -20,7 +23,7 @@ from .files import atomic_path
 THREADS = os.cpu_count() or 1
 
 LOSSLESS = {"zip": "ZIP_COMPRESSION", "zips": "ZIPS_COMPRESSION", "piz": "PIZ_COMPRESSION",
-            "rle": "RLE_COMPRESSION", "none": "NO_COMPRESSION"}
+            "rle": "RLE_COMPRESSION", "zstd": "ZSTD_COMPRESSION", "none": "NO_COMPRESSION"}
 
 # channel suffixes a layer of C components gets
 _SUFFIXES = {1: ("Y",), 2: ("X", "Y"), 3: ("R", "G", "B"), 4: ("R", "G", "B", "A")}
@@ -119,7 +122,10 @@ def read(path, layers: list[str] | None = None, planar: bool = False) -> Image:
         if layers is not None and layer not in layers:
             continue
         names = _order(layer, names)
-        out[layer] = np.stack([np.asarray(chans[n].pixels, np.float32) for n in names], axis=0 if planar else -1)
+        planes = [np.asarray(chans[n].pixels, np.float32) for n in names]
+        # one channel: a view, not a copy (a fifth of a render's channels are single)
+        out[layer] = (planes[0][None] if planar else planes[0][..., None]) if len(planes) == 1 else \
+            np.stack(planes, axis=0 if planar else -1)
     if layers is not None:
         missing = [l for l in layers if l not in out]
         if missing:

@@ -54,6 +54,19 @@ def test_set_changes_a_parameter(tmp_path):
     np.testing.assert_allclose(exr.read(tmp_path / "c.exr").layers[""][..., :3], hair + skin * (1 - A), atol=1e-5)
 
 
+def test_zstd_passes_in_and_out_on_one_thread(tmp_path):
+    L = passes(70, 16, LIGHTS, seed=5)  # taller than a strip
+    exr.write(tmp_path / "out.0001.exr", L, compression="zstd")
+    code, _, err = run_cli("comp", "--preset", "shake", "-i", tmp_path / "out.0001.exr", "-o", tmp_path / "c.exr",
+                           "--compression", "zstd", "--threads", "1", "--no-progress")
+    assert code == 0, err
+    import OpenEXR  # (Debian's exrheader, OpenEXR 3.1, cannot read ZSTD: the reason it is not the default)
+
+    assert OpenEXR.File(str(tmp_path / "c.exr"), header_only=True).parts[0].header["compression"] == \
+        OpenEXR.ZSTD_COMPRESSION
+    np.testing.assert_allclose(exr.read(tmp_path / "c.exr").layers[""], expected(L, LIGHTS), atol=1e-6)
+
+
 def test_errors_are_one_line(tmp_path):
     _frames(tmp_path, (1,))
     cases = [
@@ -66,6 +79,10 @@ def test_errors_are_one_line(tmp_path):
         (("comp", "--preset", "shake", "-i", tmp_path / "out.0001.exr", "-o", tmp_path / "x.exr",
           "--set", "bright_key.value=-2"), "node 'bright_key' (Brightness): parameter 'value'"),
         (("comp", tmp_path / "missing.json", "-o", tmp_path / "x.exr"), "no such graph file"),
+        (("comp", "--preset", "shake", "-i", tmp_path / "out.0001.exr", "-o", tmp_path / "x.exr",
+          "--compression", "dwaa"), "--compression dwaa: use a lossless one"),
+        (("comp", "--preset", "shake", "-i", tmp_path / "out.0001.exr", "-o", tmp_path / "x.exr",
+          "--threads", "0"), "--threads 0"),
     ]
     for argv, msg in cases:
         code, _, err = run_cli(*argv)

@@ -13,6 +13,8 @@ class Brightness(Node):
     With value 0 and the shadow pass as mask: full shadow where the mask is 1, untouched where 0.
     """
 
+    pointwise = True
+
     inputs = ("in", "mask")
     optional = ("mask",)
     params = (

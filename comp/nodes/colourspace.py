@@ -16,6 +16,8 @@ class ColourSpace(Node):
     A matrix commutes with premultiplication, so premultiplied input is fine.
     """
 
+    pointwise = True
+
     params = (
         Param("src", "str", "Rec.709", "input primaries (linear)", choices=colour.SPACES),
         Param("dst", "str", "ACEScg", "output primaries (linear)", choices=colour.SPACES),
@@ -34,6 +36,8 @@ class ColourSpace(Node):
 class DisplayTransform(Node):
     """Scene-linear to display code values: sRGB or BT.709 encoding (not clamped), or an ACES view
     through OpenColorIO's built-in config. Alpha is never touched."""
+
+    pointwise = True
 
     params = (
         Param("display", "str", "sRGB", "the display encoding", choices=colour.DISPLAYS),

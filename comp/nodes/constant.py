@@ -13,6 +13,8 @@ from .io import proxy_format
 class Constant(Node):
     """Every pixel (R, G, B, A) = (`colour`, `alpha`), taken as already premultiplied."""
 
+    pointwise = True
+
     inputs = ()
     params = (
         Param("colour", "rgb", (0.0, 0.0, 0.0), "R, G, B (premultiplied)"),

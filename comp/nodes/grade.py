@@ -16,6 +16,8 @@ class Grade(Node):
     multiplied back after, so the grade does not darken soft edges.
     """
 
+    pointwise = True
+
     params = (
         Param("gain", "rgb", (1.0, 1.0, 1.0), "multiplier per channel"),
         Param("offset", "rgb", (0.0, 0.0, 0.0), "added per channel after the gain"),

@@ -46,6 +46,7 @@ class Read(Node):
         Param("file", "str", "", "EXR file or frame pattern (`out.####.exr`, `%04d`)"),
         Param("layers", "strs", (), "layers to keep besides the beauty (empty: all)"),
     )
+    whole = True
 
     def path(self, frame) -> Path:
         if not self["file"]:

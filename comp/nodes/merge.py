@@ -26,6 +26,8 @@ def mask_of(node: Node, mask) -> np.ndarray:
 
 
 class _Arithmetic(Node):
+    pointwise = True
+
     inputs = ("fg", "bg")
     params = (_CHANNELS,)
 
@@ -67,6 +69,8 @@ class Subtract(_Arithmetic):
 class Over(Node):
     """Premultiplied fg over bg: fg + bg × (1 − fg.A), all four channels."""
 
+    pointwise = True
+
     inputs = ("fg", "bg")
 
     def compute(self, req, inputs):
@@ -81,6 +85,8 @@ class Over(Node):
 @register
 class Inside(Node):
     """fg × m, m the mask's channel (fg held inside the mask)."""
+
+    pointwise = True
 
     inputs = ("fg", "mask")
     params = (MASK_CHANNEL,)
@@ -103,6 +109,8 @@ class Outside(Inside):
 @register
 class KeyMix(Node):
     """bg + (fg − bg) × m: fg where the mask is 1, bg where it is 0."""
+
+    pointwise = True
 
     inputs = ("fg", "bg", "mask")
     params = (MASK_CHANNEL,)

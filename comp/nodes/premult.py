@@ -10,6 +10,8 @@ from ..image import premultiply, unpremultiply
 class Premultiply(Node):
     """RGB × A."""
 
+    pointwise = True
+
     def compute(self, req, inputs):
         return inputs["in"].with_main(premultiply(inputs["in"].main))
 
@@ -17,6 +19,8 @@ class Premultiply(Node):
 @register
 class Unpremultiply(Node):
     """RGB / A where A > 0; unchanged where A = 0 (no infinities, no NaN)."""
+
+    pointwise = True
 
     def compute(self, req, inputs):
         return inputs["in"].with_main(unpremultiply(inputs["in"].main))

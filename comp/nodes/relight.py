@@ -37,6 +37,8 @@ def _default(name):
 class Relight(Node):
     """The light `light` re-shaded from the tangent/position/normal layers; its passes replaced."""
 
+    pointwise = True
+
     params = (
         Param("light", "str", "key", "the light whose diffuse_/specular_ layers are written"),
         Param("type", "str", "distant", "light type", choices=("distant", "spot")),

@@ -14,6 +14,8 @@ class Shuffle(Node):
     Other layers pass through unchanged.
     """
 
+    pointwise = True
+
     params = (
         Param("red", "str", "R", "channel for R"),
         Param("green", "str", "G", "channel for G"),

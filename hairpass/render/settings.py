@@ -12,7 +12,7 @@
 | ``min_transmittance`` | float | 0.001 | the resolve stops blending a pixel once less light than this gets through its nearer hair (what it skips adds less than this to any pass); 0: blend every fragment |
 | ``depth_bias`` | float | 0.5 | hair depth moved toward the eye by this many hair widths before the skin holdout test (the front of the hair's cylinder: roots on the skin are not hidden by it) |
 | ``layers`` | list | ["tangent", "position", "normal", "v"] | extra layers written beside the contract's passes |
-| ``compression`` | str | "zip" | EXR compression, lossless: zip, zips, piz, rle, none |
+| ``compression`` | str | "zip" | EXR compression, lossless: zip, zips, piz, rle, zstd, none (zstd: fastest to read back into ``hairpass comp``, but only OpenEXR ≥ 3.4 reads it) |
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ SCHEMA: dict[str, tuple] = {
     "min_transmittance": ("float", 1e-3, "stop blending a pixel below this transmittance (0: never)"),
     "depth_bias": ("float", 0.5, "hair depth moved toward the eye by this many widths for the skin holdout"),
     "layers": ("strlist", list(EXTRA_LAYERS), "extra layers: tangent, position, normal, v"),
-    "compression": ("str", "zip", "EXR compression (lossless): zip, zips, piz, rle, none"),
+    "compression": ("str", "zip", "EXR compression (lossless): zip, zips, piz, rle, zstd, none"),
 }
 
 
