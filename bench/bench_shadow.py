@@ -6,7 +6,11 @@ includes, at a 1080p frame's worth of points) and the mean / 99th-percentile err
 the hairs and on the skin against the reference, each time also as a ratio to the reference's figure.
 Aims (issue 6): deep 2048² build <= 3 s on 2 cores, <= 128 MB per light.
 
+First, the deep build with culling behind the skin against the same build without it (``cull=False``:
+the map is the same, node for node — checked here), best of --repeat each, runs interleaved, as a ratio.
+
     .venv/bin/python bench/bench_shadow.py [--hairs 300000] [--res 2048] [--ref-res 4096] [--repeat 3]
+                                           [--cull-only]
 
 The machine is shared: the deep build's wall time is the best of --repeat builds, printed with the CPU
 seconds it took (all threads). To compare with another version of the package, run this same script
@@ -25,7 +29,7 @@ from hairpass import scene as sc
 from hairpass import shadow
 from hairpass.gl import create_context, renderer
 from hairpass.model import Hairs, Mesh
-from hairpass.shadow import probe
+from hairpass.shadow import deep, probe
 
 
 def sphere(r=1.0, n_lat=64, n_lon=128) -> Mesh:
@@ -67,6 +71,36 @@ def points(hairs: Hairs, skin: Mesh, n: int, seed=2):
     return on_hair, on_skin
 
 
+def compare_cull(ctx, light, hairs, skin, res, repeat, cpu):
+    """The deep e=0.01 build with and without culling behind the skin, interleaved, best of ``repeat``."""
+    for kind, lt in (("distant", light), ("spot", {"name": "fill", "type": "spot", "position": [1.5, 2.5, 1.0],
+                                                   "direction": [-1.5, -2.5, -1.0], "cone_angle": 50.0})):
+        s = sc.from_dict({"light": [{**lt, "shadow": "deep", "shadow_resolution": res, "shadow_error": 0.01}]})
+        best, maps, counts = {}, {}, {}
+        key = (lt["name"], res)   # the fragments counted at the last build: each kind its own
+        for _ in range(repeat + 1):   # the first of each only counts its fragments (sizes the arrays)
+            for cull in (False, True):
+                deep._last_count.pop(key, None)
+                if cull in counts:
+                    deep._last_count[key] = counts[cull]
+                t0, c0 = time.perf_counter(), cpu()
+                m = shadow.build_light(ctx, s.lights[0], hairs, skin, shadow.light_options(s, 0), cull=cull)
+                t, c = time.perf_counter() - t0, cpu() - c0
+                counts[cull] = m.stats["fragments"]
+                if _ and (cull not in best or t < best[cull][0]):
+                    best[cull] = (t, c)
+                maps[cull] = m
+        same = (np.array_equal(maps[True].index, maps[False].index)
+                and np.array_equal(maps[True].pool, maps[False].pool))
+        (t0, c0), (t1, c1) = best[False], best[True]
+        f0, f1 = maps[False].stats["fragments"], maps[True].stats["fragments"]
+        print(f"deep {res}² {kind}: unculled {t0:.2f} s ({c0:.2f} CPU s), culled {t1:.2f} s ({c1:.2f} CPU s): "
+              f"x{t1 / t0:.2f} wall, x{c1 / c0:.2f} CPU; fragments {f0 / 1e6:.1f} M -> {f1 / 1e6:.1f} M "
+              f"(x{f1 / f0:.2f}); raster passes {maps[False].stats['passes']} / {maps[True].stats['passes']}; "
+              f"nodes {'identical' if same else 'DIFFERENT'}")
+    print()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hairs", type=int, default=300_000)
@@ -74,6 +108,7 @@ def main():
     ap.add_argument("--ref-res", type=int, default=4096)
     ap.add_argument("--lookups", type=int, default=1920 * 1080)
     ap.add_argument("--repeat", type=int, default=3, help="deep e=0.01 builds, the best one reported")
+    ap.add_argument("--cull-only", action="store_true", help="only the culled / unculled comparison")
     args = ap.parse_args()
 
     ctx = create_context()
@@ -101,6 +136,9 @@ def main():
 
     print(f"{args.hairs} hairs, sphere skin of {len(skin.triangles)} triangles; light {light['direction']}")
     shadow.build(ctx, sc.from_dict({"light": [{**light, "shadow_resolution": 256}]}), hairs, skin)  # warm-up
+    compare_cull(ctx, light, hairs, skin, args.res, args.repeat, cpu)
+    if args.cull_only:
+        return
 
     ref, t_ref = one("deep", args.ref_res, eps=0.0)
     ref_m = ref.lights[0]
