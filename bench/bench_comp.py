@@ -8,7 +8,9 @@ Prints, for the passes stored ZIP (the renderer's default) and ZSTD (``[render] 
 each beside a plain numpy script doing the same arithmetic with the same EXR read and write:
   * the Shake preset's time per frame, EXR read and write included (aim ≤ 0.5 s), computed in strips on
     every core and, as the baseline, every node on the whole frame on one thread;
-  * the re-evaluation after one Brightness change, everything upstream cached (aim ≤ 0.1 s).
+  * the re-evaluation after one Brightness change, everything upstream cached (aim ≤ 0.1 s);
+  * ``hairpass comp`` over --frames frames (copies of the one frame): per frame in this process, and
+    on a local farm of one process per core (``--workers``; the farm's start is printed apart).
 Times are medians of --repeat frames after a first one (which also pays for fresh memory pages).
 Run: .venv/bin/python bench/bench_comp.py [--passes FILE] [--repeat 5]  (numbers depend on the load).
 """
@@ -26,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from comp import presets
+from comp import batch, presets
 from comp.nodes.io import _STANDARD, write
 from comp.synthetic import passes
 from hairpass import exr
@@ -100,10 +102,37 @@ def bench(src: Path, tmp: Path, compression: str, lights, repeat: int) -> dict:
     return r
 
 
+def bench_batch(src: Path, tmp: Path, compression: str, n_frames: int, workers: int) -> dict:
+    """Per-frame wall time of a frame range: serial (strips on every core) and on a local farm."""
+    from hairpass.shots import farm
+
+    stem = str(src).replace(".0001.", ".")
+    for f in range(2, n_frames + 1):
+        os.link(src, stem.replace(".exr", f".{f:04d}.exr"))
+    pattern = str(src).replace(".0001.", ".####.")
+    g = presets.shake(pattern)
+    frames = list(range(1, n_frames + 1))
+    out = str(tmp / f"batch_{compression}.####.exr")
+    r = {}
+    t = time.perf_counter()
+    batch.run(g, frames, out, progress=False, compression=compression)
+    r["serial"] = (time.perf_counter() - t) / n_frames
+    t = time.perf_counter()
+    with farm.client(workers) as c:
+        r["start"] = time.perf_counter() - t
+        batch.run(g, frames[:workers], out, progress=False, compression=compression, client=c)  # warm workers
+        t = time.perf_counter()
+        batch.run(g, frames, out, progress=False, compression=compression, client=c)
+        r["farm"] = (time.perf_counter() - t) / n_frames
+    return r
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--passes", help="a rendered passes EXR with two or more lights (default: synthetic)")
     ap.add_argument("--repeat", type=int, default=5, help="frames timed per figure (median)")
+    ap.add_argument("--frames", type=int, default=8, help="frames of the batch run")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes of the local farm")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_comp."))
     try:
@@ -136,6 +165,11 @@ def main() -> int:
                   f"   ratio {r['tweak'] / r['np_math']:5.2f}x   aim <= 0.1 s: {aim(r['tweak'], 0.1)}"
                   f"   ({r['recomputed']} of {r['nodes']} nodes recomputed; the first change {r['tweak_first']:.3f} s)")
             print(f"    preset vs numpy script, max |diff|       {r['err']:.2e}")
+            b = bench_batch(src, tmp, compression, args.frames, args.workers)
+            print(f"    {args.frames} frames, per frame, this process   {b['serial']:7.3f} s")
+            print(f"    {args.frames} frames, per frame, {args.workers} farm workers  {b['farm']:7.3f} s   ratio to this process "
+                  f"{b['farm'] / b['serial']:5.2f}x   aim <= 0.5 s: {aim(b['farm'], 0.5)}   "
+                  f"(+ {b['start']:.1f} s once to start the farm)")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return 0

@@ -2,7 +2,7 @@
 
     hairpass comp GRAPH.json -o comp.####.exr [--frames 1-24]
     hairpass comp --preset shake -i out.####.exr -o comp.####.exr [--frames 1-24] [--save-graph graph.json]
-                  [--png comp.####.png] [--set bright_key.value=0.5]
+                  [--png comp.####.png] [--set bright_key.value=0.5] [--compression zstd] [--workers 2]
 """
 
 from __future__ import annotations
@@ -29,6 +29,9 @@ def add_arguments(p):
                         "OpenEXR >= 3.4 to read), none")
     p.add_argument("--threads", type=int, default=None, metavar="N",
                    help="threads computing strips of the picture (default: every core)")
+    p.add_argument("--workers", type=int, default=0, metavar="N",
+                   help="composite the frames on a local farm of N processes (as hairpass render --workers)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:8786", help="composite the frames on a running Dask cluster")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -69,6 +72,8 @@ def run(args) -> int:
 
     if args.compression not in LOSSLESS:
         raise GraphError(f"--compression {args.compression}: use a lossless one: {', '.join(LOSSLESS)}")
+    if args.workers < 0:
+        raise GraphError(f"--workers {args.workers}: give 0 (no farm) or more")
     if args.threads is not None:
         if args.threads < 1:
             raise GraphError(f"--threads {args.threads}: give 1 or more")
@@ -82,7 +87,8 @@ def run(args) -> int:
         raise GraphError("nothing to write: give -o comp.####.exr (or --png, or a graph with Write nodes)")
     frames = parse_frames(args.frames) if args.frames else None
     written = batch.run(g, frames, args.output, args.png, args.display, proxy=args.proxy,
-                        progress=not args.no_progress, compression=args.compression)
+                        progress=not args.no_progress, compression=args.compression, workers=args.workers,
+                        scheduler=args.scheduler)
     if getattr(args, "verbose", False):
         for w in written:
             print(w, file=sys.stderr)

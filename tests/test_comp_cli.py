@@ -88,3 +88,25 @@ def test_errors_are_one_line(tmp_path):
         code, _, err = run_cli(*argv)
         assert code != 0 and msg in err and err.count("\n") == 1, (argv, err)
     assert not (tmp_path / "x.exr").exists()
+
+
+def test_frames_on_a_local_farm_are_the_serial_frames(tmp_path, monkeypatch):
+    _frames(tmp_path, (1, 2, 3))
+    monkeypatch.chdir(tmp_path)  # relative paths: the workers get them made absolute
+    code, _, err = run_cli("comp", "--preset", "shake", "-i", "out.####.exr", "-o", "serial.####.exr",
+                           "--frames", "1-3", "--no-progress")
+    assert code == 0, err
+    code, _, err = run_cli("comp", "--preset", "shake", "-i", "out.####.exr", "-o", "farm.####.exr",
+                           "--png", "farm.####.png", "--frames", "1-3", "--workers", "2")
+    assert code == 0, err
+    assert "3/3" in err
+    for f in (1, 2, 3):
+        assert (tmp_path / f"farm.{f:04d}.exr").read_bytes() == (tmp_path / f"serial.{f:04d}.exr").read_bytes()
+        assert (tmp_path / f"farm.{f:04d}.png").stat().st_size > 0
+    # a frame that fails is named, and the others are still written
+    (tmp_path / "out.0002.exr").write_bytes(b"not an exr")
+    code, _, err = run_cli("comp", "--preset", "shake", "-i", "out.####.exr", "-o", "again.####.exr",
+                           "--frames", "1-3", "--workers", "2", "--no-progress")
+    assert code != 0 and "1 of 3 frames failed: frame 2" in err
+    assert (tmp_path / "again.0001.exr").exists() and (tmp_path / "again.0003.exr").exists()
+    assert not (tmp_path / "again.0002.exr").exists()
