@@ -8,13 +8,14 @@ changes only the nodes downstream of it are computed again (Gaffer's hash-then-c
 arrays are made read-only: a node never writes into its inputs.
 
 Strips and threads: a chain of *pointwise* nodes (each output pixel made from the input pixels at the
-same place) is computed in horizontal strips of ``strip_rows`` rows, on ``threads`` threads (numpy
-lets go of the GIL inside its loops), and the strips are joined at the top of the chain. The nodes
-the chain stands on that are not pointwise (a Read, a Blur) are computed first, whole, and each strip
-takes its rows of them as views. A strip's intermediate results stay in the processor's cache, which
-is most of the gain on a machine with few cores. The result is the same, bit for bit, as computing
-every node on the whole region (a test checks it); the cache then holds strips, each under its own
-hash.
+same place) is computed in horizontal strips of rows, on ``threads`` threads (numpy lets go of the
+GIL inside its loops), and the strips are joined at the top of the chain. The nodes the chain stands
+on that are not pointwise (a Read, a Blur) are computed first, whole, and each strip takes its rows of
+them as views. By default there are two strips per thread (fewer, taller strips measured faster than
+cache-sized ones: numpy's cost per call grows with their number, and the arithmetic is bound by
+memory bandwidth either way), and none on one thread. The result is the same, bit for bit, as
+computing every node on the whole region (a test checks it); the cache then holds strips, each under
+its own hash.
 """
 
 from __future__ import annotations
@@ -314,19 +315,19 @@ class Cache:
 
 # --- the graph --------------------------------------------------------------------------------
 
-#: rows per strip of a pointwise chain: small enough that a strip's planes stay in the processor's
-#: cache, large enough that numpy's per-call cost stays small beside the arithmetic
-STRIP_ROWS = 64
+#: strips of a pointwise chain per thread (when ``strip_rows`` is not given)
+STRIPS_PER_THREAD = 2
 
 
 class Graph:
     """Named nodes and the name of the output node. Build with :meth:`add`; run with :meth:`evaluate`.
 
     ``threads``: how many strips are computed at once (default: the machine's cores); ``strip_rows``:
-    the strips' height (0: no strips, every node on the whole region).
+    the strips' height (default: ``STRIPS_PER_THREAD`` strips per thread, none on one thread; 0: no
+    strips, every node on the whole region).
     """
 
-    def __init__(self, cache: Cache | None = None, threads: int | None = None, strip_rows: int = STRIP_ROWS):
+    def __init__(self, cache: Cache | None = None, threads: int | None = None, strip_rows: int | None = None):
         self.nodes: dict[str, Node] = {}
         self.output: str | None = None
         self.cache = cache if cache is not None else Cache()
@@ -480,7 +481,7 @@ class Graph:
         key = self._hash(name, req, hashes)
         if key in memo:
             return memo[key]
-        if strip is None and node.pointwise and self.strip_rows > 0:
+        if strip is None and node.pointwise and (self.strip_rows or (self.strip_rows is None and self.threads > 1)):
             out = self._pull_strips(name, req, hashes, memo)
             if out is not None:
                 memo[key] = out
@@ -519,10 +520,10 @@ class Graph:
                 return None
             box = full_box(fmt)
         x0, y0, x1, y1 = box
-        if y1 - y0 <= self.strip_rows:
+        step = self.strip_rows or -(-(y1 - y0) // (STRIPS_PER_THREAD * self.threads))
+        if y1 - y0 <= step or step < 1:
             return None
-        rows = range(y0, y1, self.strip_rows)
-        reqs = [replace(req, box=(x0, r, x1, min(r + self.strip_rows, y1))) for r in rows]
+        reqs = [replace(req, box=(x0, r, x1, min(r + step, y1))) for r in range(y0, y1, step)]
         pull = lambda r: self._pull(name, r, hashes, memo, strip=req)
         if self.threads > 1:
             with ThreadPoolExecutor(min(self.threads, len(reqs))) as pool:
@@ -530,6 +531,8 @@ class Graph:
         else:
             parts = [pull(r) for r in reqs]
         out = join_rows(parts)
+        for a in out.layers.values():  # as read-only as the cached strips it is made of
+            a.flags.writeable = False
         return out if req.box is not None else replace(out, box=full_box(out.format))
 
     def _format(self, name: str, req: Request, hashes: dict, memo: dict):

@@ -16,8 +16,9 @@ def passes(tmp_path):
     return tmp_path / "in.####.exr", rgba
 
 
-def chain(pattern):
-    g = Graph()
+def chain(pattern, **kw):
+    """Read -> Grade -> Brightness -> Blur; whole-region nodes unless told (strips: test_comp_strips.py)."""
+    g = Graph(**(kw or {"strip_rows": 0}))
     g.add("Read", "read", file=str(pattern))
     g.add("Grade", "grade", {"in": "read"}, gain=2.0)
     g.add("Brightness", "bright", {"in": "grade"}, value=0.5)
@@ -57,9 +58,10 @@ def test_hash_depends_on_frame_and_file_content(passes, tmp_path):
     assert g.hash(frame=1) != h1  # the Read's hash has the file's size and mtime
 
 
-def test_cached_results_are_read_only(passes):
-    g = chain(passes[0])
-    out = g.evaluate("grade", frame=1)
+@pytest.mark.parametrize("strips", [0, 8])
+def test_cached_results_are_read_only(passes, strips):
+    g = chain(passes[0], strip_rows=strips, threads=2)
+    out = g.evaluate("grade", frame=1)  # (with strips: joined from read-only strips, read-only too)
     with pytest.raises(ValueError):
         out.rgba[0, 0, 0] = 1.0
 
