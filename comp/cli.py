@@ -86,6 +86,7 @@ def run(args) -> int:
             return 0
         raise GraphError("nothing to write: give -o comp.####.exr (or --png, or a graph with Write nodes)")
     frames = parse_frames(args.frames) if args.frames else None
+    batch.reuse_freed_memory()
     written = batch.run(g, frames, args.output, args.png, args.display, proxy=args.proxy,
                         progress=not args.no_progress, compression=args.compression, workers=args.workers,
                         scheduler=args.scheduler)
