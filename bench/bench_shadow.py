@@ -6,11 +6,14 @@ includes, at a 1080p frame's worth of points) and the mean / 99th-percentile err
 the hairs and on the skin against the reference, each time also as a ratio to the reference's figure.
 Aims (issue 6): deep 2048² build <= 3 s on 2 cores, <= 128 MB per light.
 
-First, the deep build with culling behind the skin against the same build without it (``cull=False``:
-the map is the same, node for node — checked here), best of --repeat each, runs interleaved, as a ratio.
+First, the deep build in culling configurations (--configs, the first the baseline): ``unculled``
+(``cull=False``), ``fragment cull`` (fragments behind the skin dropped by the depth test,
+``hair_cull=False``) and ``hair + fragment cull`` (the default: whole hairs behind the skin also left
+out of the draw) — the map is the same, node for node, checked here — best of --repeat each, runs
+interleaved, as ratios.
 
     .venv/bin/python bench/bench_shadow.py [--hairs 300000] [--res 2048] [--ref-res 4096] [--repeat 3]
-                                           [--cull-only]
+                                           [--cull-only] [--configs "unculled,fragment cull,..."]
 
 The machine is shared: the deep build's wall time is the best of --repeat builds, printed with the CPU
 seconds it took (all threads). To compare with another version of the package, run this same script
@@ -71,33 +74,40 @@ def points(hairs: Hairs, skin: Mesh, n: int, seed=2):
     return on_hair, on_skin
 
 
-def compare_cull(ctx, light, hairs, skin, res, repeat, cpu):
-    """The deep e=0.01 build with and without culling behind the skin, interleaved, best of ``repeat``."""
+CONFIGS = {"unculled": {"cull": False}, "fragment cull": {"hair_cull": False}, "hair + fragment cull": {}}
+
+
+def compare_cull(ctx, light, hairs, skin, res, repeat, cpu, names):
+    """The deep e=0.01 build in the configurations ``names`` (of CONFIGS: no culling, culling of
+    fragments behind the skin by the depth test, and that plus whole hairs left out of the draw),
+    interleaved, best of ``repeat``, each a ratio to the first."""
     for kind, lt in (("distant", light), ("spot", {"name": "fill", "type": "spot", "position": [1.5, 2.5, 1.0],
                                                    "direction": [-1.5, -2.5, -1.0], "cone_angle": 50.0})):
         s = sc.from_dict({"light": [{**lt, "shadow": "deep", "shadow_resolution": res, "shadow_error": 0.01}]})
         best, maps, counts = {}, {}, {}
-        key = (lt["name"], res)   # the fragments counted at the last build: each kind its own
+        key = (lt["name"], res)   # the fragments counted at the last build: each configuration its own
         for _ in range(repeat + 1):   # the first of each only counts its fragments (sizes the arrays)
-            for cull in (False, True):
+            for name in names:
                 deep._last_count.pop(key, None)
-                if cull in counts:
-                    deep._last_count[key] = counts[cull]
+                if name in counts:
+                    deep._last_count[key] = counts[name]
                 t0, c0 = time.perf_counter(), cpu()
-                m = shadow.build_light(ctx, s.lights[0], hairs, skin, shadow.light_options(s, 0), cull=cull)
+                m = shadow.build_light(ctx, s.lights[0], hairs, skin, shadow.light_options(s, 0), **CONFIGS[name])
                 t, c = time.perf_counter() - t0, cpu() - c0
-                counts[cull] = m.stats["fragments"]
-                if _ and (cull not in best or t < best[cull][0]):
-                    best[cull] = (t, c)
-                maps[cull] = m
-        same = (np.array_equal(maps[True].index, maps[False].index)
-                and np.array_equal(maps[True].pool, maps[False].pool))
-        (t0, c0), (t1, c1) = best[False], best[True]
-        f0, f1 = maps[False].stats["fragments"], maps[True].stats["fragments"]
-        print(f"deep {res}² {kind}: unculled {t0:.2f} s ({c0:.2f} CPU s), culled {t1:.2f} s ({c1:.2f} CPU s): "
-              f"x{t1 / t0:.2f} wall, x{c1 / c0:.2f} CPU; fragments {f0 / 1e6:.1f} M -> {f1 / 1e6:.1f} M "
-              f"(x{f1 / f0:.2f}); raster passes {maps[False].stats['passes']} / {maps[True].stats['passes']}; "
-              f"nodes {'identical' if same else 'DIFFERENT'}")
+                counts[name] = m.stats["fragments"]
+                if _ and (name not in best or t < best[name][0]):
+                    best[name] = (t, c)
+                maps[name] = m
+        base = names[0]
+        (t0, c0), f0 = best[base], maps[base].stats["fragments"]
+        print(f"deep {res}² {kind}, best of {repeat}, ratios to {base}:")
+        for name in names:
+            (t, c), m = best[name], maps[name]
+            same = np.array_equal(m.index, maps[base].index) and np.array_equal(m.pool, maps[base].pool)
+            f = m.stats["fragments"]
+            print(f"  {name:<21} {t:.2f} s ({c:.2f} CPU s): x{t / t0:.2f} wall, x{c / c0:.2f} CPU; "
+                  f"hairs drawn {m.stats['hairs_drawn'] / 1e3:.0f} k; fragments {f / 1e6:.1f} M (x{f / f0:.2f}); "
+                  f"raster passes {m.stats['passes']}; nodes {'identical' if same else 'DIFFERENT'}")
     print()
 
 
@@ -108,7 +118,9 @@ def main():
     ap.add_argument("--ref-res", type=int, default=4096)
     ap.add_argument("--lookups", type=int, default=1920 * 1080)
     ap.add_argument("--repeat", type=int, default=3, help="deep e=0.01 builds, the best one reported")
-    ap.add_argument("--cull-only", action="store_true", help="only the culled / unculled comparison")
+    ap.add_argument("--cull-only", action="store_true", help="only the comparison of the culling configurations")
+    ap.add_argument("--configs", default="fragment cull,hair + fragment cull",
+                    help="comma-separated, of: " + ", ".join(CONFIGS) + " (the first is the baseline)")
     args = ap.parse_args()
 
     ctx = create_context()
@@ -136,7 +148,7 @@ def main():
 
     print(f"{args.hairs} hairs, sphere skin of {len(skin.triangles)} triangles; light {light['direction']}")
     shadow.build(ctx, sc.from_dict({"light": [{**light, "shadow_resolution": 256}]}), hairs, skin)  # warm-up
-    compare_cull(ctx, light, hairs, skin, args.res, args.repeat, cpu)
+    compare_cull(ctx, light, hairs, skin, args.res, args.repeat, cpu, [c.strip() for c in args.configs.split(",")])
     if args.cull_only:
         return
 

@@ -83,3 +83,87 @@ def test_a_short_pool_is_grown_with_the_same_nodes(gl, geometry, monkeypatch, ca
     short = shadow.build_light(gl, s.lights[0], hairs, skin, opts)
     assert f"short: {room}" in caplog.text or f"short, {nodes} nodes: {room}" in caplog.text
     assert np.array_equal(short.index, ref.index) and np.array_equal(short.pool, ref.pool)
+
+
+@pytest.mark.parametrize("light", ["distant", "spot"])
+@pytest.mark.parametrize("eps", [0.0, 0.01])
+def test_whole_hairs_culled_give_the_same_nodes(gl, geometry, light, eps):
+    """Hairs left out of the draw (wholly behind the skin by the host's bound) change no node."""
+    hairs, skin = geometry
+    s = sc.from_dict({"light": [{**LIGHTS[light], "shadow": "deep", "shadow_resolution": 160,
+                                 "shadow_error": eps}]})
+    opts = shadow.light_options(s, 0)
+    every = shadow.build_light(gl, s.lights[0], hairs, skin, opts, hair_cull=False)
+    some = shadow.build_light(gl, s.lights[0], hairs, skin, opts)
+    assert np.array_equal(some.index, every.index)
+    assert np.array_equal(some.pool, every.pool)
+    assert some.stats["fragments"] == every.stats["fragments"]
+    assert every.stats["hairs_drawn"] == len(hairs)
+    assert some.stats["hairs_drawn"] < 0.8 * len(hairs)   # a good part of the far side is left out
+
+
+def host_cull(gl, scene, hairs, skin):
+    """The deep build's own host cull of ``scene``'s first light -> (frame, skin depth, margin, kept rows)."""
+    from hairpass.shadow import cull, lightspace, raster
+
+    pts, pad = shadow._points(hairs, skin)
+    frame = lightspace.fit(scene.lights[0], pts, pad)
+    geom = raster.Geometry(gl, hairs, skin)
+    tex = raster.nearest_depth(gl, geom, frame, "skin")
+    d, margin = raster.read_r32f(tex), deep.CULL_MARGIN * (frame.zmax - frame.zmin)
+    keep = cull.kept(geom.hair_inst, frame, d, margin)
+    rows = geom.hair_inst[keep]
+    tex.release()
+    geom.release()
+    return frame, d, margin, keep, rows
+
+
+@pytest.mark.parametrize("light", ["distant", "spot"])
+def test_culled_hairs_alone_make_no_kept_fragment(gl, geometry, light):
+    """The hairs the host culls, drawn alone with every one of them, leave no fragment past the depth
+    test: the bound is conservative (and the hairs it keeps do leave some)."""
+    hairs, skin = geometry
+    s = sc.from_dict({"light": [{**LIGHTS[light], "shadow": "deep", "shadow_resolution": 160}]})
+    opts = shadow.light_options(s, 0)
+    keep = host_cull(gl, s, hairs, skin)[3]
+    assert 0 < (~keep).sum() < len(keep)
+    for sel, none in ((~keep, True), (keep, False)):
+        part = Hairs.from_arrays(hairs.P[sel], width=hairs.width[sel], opacity=hairs.opacity[sel])
+        m = shadow.build_light(gl, s.lights[0], part, skin, opts, hair_cull=False)
+        assert (m.stats["fragments"] == 0) == none
+
+
+def test_rect_max_covers_the_rectangle():
+    """The pyramid's answer is at least the max over the rectangle's texels, at most that of a
+    rectangle twice as wide each way (2 x 2 cells of the level where it spans no more)."""
+    from hairpass.shadow import cull
+
+    rng = np.random.default_rng(3)
+    d = rng.random((37, 37)).astype(np.float32)
+    levels = cull.pyramid(d)
+    x0, y0 = rng.integers(0, 37, 300), rng.integers(0, 37, 300)
+    x1 = np.minimum(x0 + rng.integers(0, 20, 300), 36)
+    y1 = np.minimum(y0 + rng.integers(0, 20, 300), 36)
+    got = cull.rect_max(levels, x0, y0, x1, y1)
+    for k in range(300):
+        exact = d[y0[k]:y1[k] + 1, x0[k]:x1[k] + 1].max()
+        w = max(x1[k] - x0[k], y1[k] - y0[k]) + 1
+        wide = d[max(y0[k] - 2 * w, 0):y1[k] + 2 * w + 1, max(x0[k] - 2 * w, 0):x1[k] + 2 * w + 1].max()
+        assert exact <= got[k] <= wide
+
+
+@pytest.mark.parametrize("light", ["distant", "spot"])
+def test_first_guess_counts_only_what_is_seen(gl, geometry, light):
+    """The first build's guess of its fragments (no count from a previous build) is made from the hairs
+    drawn and the part of them in front of the skin: near the count, where the guess over every hair
+    is far above it."""
+    from hairpass.shadow import cull
+
+    hairs, skin = geometry
+    s = sc.from_dict({"light": [{**LIGHTS[light], "shadow": "deep", "shadow_resolution": 160}]})
+    m = shadow.build_light(gl, s.lights[0], hairs, skin, shadow.light_options(s, 0))
+    frame, d, margin, _, rows = host_cull(gl, s, hairs, skin)
+    guess = cull.estimate_fragments(rows, frame, d, margin)
+    count = m.stats["fragments"]
+    assert 0.8 * count < guess < 1.4 * count
+    assert deep.estimate_fragments(hairs, frame) > 1.5 * count

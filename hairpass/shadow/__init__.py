@@ -67,10 +67,11 @@ def _points(hairs, skin) -> tuple[np.ndarray, float]:
 
 
 def build_light(ctx, light, hairs, skin=None, options: dict | None = None, geom=None,
-                skin_tex=None, mode: str | None = None, cull: bool = True) -> LightMap:
+                skin_tex=None, mode: str | None = None, cull: bool = True, hair_cull: bool = True) -> LightMap:
     """One light's map. ``mode`` overrides ``light.shadow`` (benchmarks compare modes on one scene);
     ``cull=False`` turns off the deep build's culling behind the skin (the same map, slower: tests and
-    the benchmark compare the two)."""
+    the benchmark compare the two); ``hair_cull=False`` keeps that culling but draws every hair
+    (whole hairs behind the skin are otherwise left out of the draw: the same map)."""
     opts = {**DEFAULTS, **(options or {})}
     mode = mode or light.shadow
     m = LightMap(light.name, mode, None, float(opts["shadow_bias"]), 2.0 * float(opts["shadow_bias"]),
@@ -88,10 +89,12 @@ def build_light(ctx, light, hairs, skin=None, options: dict | None = None, geom=
         if own_skin:
             skin_tex = raster.nearest_depth(ctx, geom, m.frame, "skin")
         if mode == "deep":
-            r = deep.build(ctx, geom, m.frame, m.eps, skin_tex, key=(light.name, m.frame.resolution),
-                           estimate=deep.estimate_fragments(hairs, m.frame), cull=cull)
+            key = (light.name, m.frame.resolution)   # a count from the last build is the better guess
+            est = None if key in deep._last_count else deep.estimate_fragments(hairs, m.frame)
+            r = deep.build(ctx, geom, m.frame, m.eps, skin_tex, key=key, estimate=est, cull=cull,
+                           hair_cull=hair_cull)
             m.index, m.pool = r.index, r.pool
-            m.stats.update(fragments=r.fragments, passes=r.passes, nodes=int(len(r.pool)))
+            m.stats.update(fragments=r.fragments, passes=r.passes, nodes=int(len(r.pool)), hairs_drawn=r.hairs)
         elif mode == "depth":
             m.index = depthmap.build(ctx, geom, m.frame, skin_tex)
         elif mode == "opacity":

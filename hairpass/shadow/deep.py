@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import RenderError
+from . import cull as hullcull
 from . import raster
 from .lightspace import LightFrame
 
@@ -60,12 +61,14 @@ _last_count: dict = {}
 @dataclass(frozen=True)
 class DeepResult:
     """index: (res, res, 2) uint32 (offset into pool, node count); pool: (N,) uint32 nodes;
-    fragments: hair fragments drawn; passes: raster passes run (1 unless the pool grew or split)."""
+    fragments: hair fragments drawn; passes: raster passes run (1 unless the pool grew or split);
+    hairs: hairs drawn (those left after culling whole hairs behind the skin)."""
 
     index: np.ndarray
     pool: np.ndarray
     fragments: int
     passes: int
+    hairs: int = 0
 
 
 def fields(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -114,19 +117,28 @@ def estimate_fragments(hairs, frame: LightFrame) -> int:
     one more pass, never a wrong map): per hair, (length + 1) x (width + 1) in texels."""
     if hairs is None or len(hairs) == 0:
         return 0
-    P = hairs.P.astype(np.float64)
+    return _estimate(hairs.P, hairs.width, frame)
+
+
+def _estimate(P, width, frame: LightFrame) -> int:
+    """:func:`estimate_fragments` of control points (H, 4, 3) and widths (H, 2)."""
+    if len(P) == 0:
+        return 0
+    P = np.asarray(P, np.float64)
     length = np.linalg.norm(np.diff(P, axis=1), axis=2).sum(1)
     texel = frame.texel(np.abs(P[:, 0] @ frame.M[2, :3] + frame.M[2, 3]))
-    width = np.maximum(hairs.width.mean(1) / texel, raster.MIN_WIDTH)
+    width = np.maximum(np.asarray(width, np.float64).mean(1) / texel, raster.MIN_WIDTH)
     return int(((length / texel + 1.0) * (width + 1.0)).sum())
 
 
 def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=None, key=None,
-          estimate: int | None = None, cull: bool = True) -> DeepResult:
+          estimate: int | None = None, cull: bool = True, hair_cull: bool = True) -> DeepResult:
     """The deep map of one light. ``skin_tex``: the skin's nearest-depth texture or None.
 
     ``cull``: hair fragments behind the skin are culled by the depth test before they are stored
     (the same nodes, fewer fragments; ``False`` only to compare, in tests and the benchmark).
+    ``hair_cull``: with ``cull``, whole hairs that can only make culled fragments are left out of the
+    draw (:mod:`.cull`; the same nodes, less vertex work; ``False`` only to compare).
 
     Every GPU buffer stays within the driver's storage-block limit (128 MiB on llvmpipe): the map is
     drawn in bands of rows small enough for the heads, the fragment arrays and the node pool.
@@ -135,9 +147,24 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
     limit = raster.ssbo_limit(ctx)
     cap_max = min(MAX_FRAGMENT_BYTES, limit) // 4
     max_rows = max(1, min(res, limit // (8 * res)))   # heads (4 B) and counts (8 B) per texel
+    subset, n_hairs = None, geom.n_hairs
+    if cull and hair_cull and skin_tex is not None and geom.n_hairs:
+        skin_depth = raster.read_r32f(skin_tex)
+        margin = CULL_MARGIN * (frame.zmax - frame.zmin)
+        keep = hullcull.kept(geom.hair_inst, frame, skin_depth, margin)
+        rows = np.ascontiguousarray(geom.hair_inst[keep])
+        n_hairs = len(rows)
+        if n_hairs:
+            buf = _buffer(ctx, "kept-hairs", rows.nbytes)
+            buf.write(rows)
+            subset = (buf, n_hairs)
+        else:
+            subset = (None, 0)
+        if estimate is not None and key not in _last_count:   # the hairs drawn and what of them is seen
+            estimate = hullcull.estimate_fragments(rows, frame, skin_depth, margin)
     guess = _last_count.get(key, estimate if estimate else 2 * res * res)
     # bands: as few as the heads and the expected fragments allow (hair spreads unevenly: 20 % spare)
-    rows = min(max_rows, max(1, int(res / np.ceil(guess * 1.2 / cap_max))))
+    rows = min(max_rows, max(1, int(res / max(np.ceil(guess * 1.2 / cap_max), 1.0))))   # a guess of 0: one band
     bands = [(y, min(y + rows, res)) for y in range(0, res, rows)]
     capacity = int(min(max(guess * 1.1 / len(bands), 1 << 16), cap_max))
     buffers = _Buffers(ctx, max_rows * res, capacity)
@@ -150,7 +177,7 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
         while bands:
             y0, y1 = bands.pop(0)
             passes += 1
-            count = _raster(ctx, geom, frame, buffers, y0, y1, depth)
+            count = _raster(ctx, geom, frame, buffers, y0, y1, depth, subset)
             most = max(most, count)
             if count > buffers.capacity:
                 if count <= cap_max:
@@ -188,7 +215,7 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
     if key is not None:
         _last_count[key] = n_frag
     pool = np.concatenate(pools) if pools else np.zeros(0, np.uint32)
-    return DeepResult(index, pool, n_frag, passes)
+    return DeepResult(index, pool, n_frag, passes, n_hairs)
 
 
 def _buffer(ctx, name: str, nbytes: int):
@@ -275,9 +302,10 @@ def _cull_depth(ctx, frame: LightFrame, skin_tex):
     return depth
 
 
-def _raster(ctx, geom, frame, buffers, y0, y1, depth=None) -> int:
+def _raster(ctx, geom, frame, buffers, y0, y1, depth=None, subset=None) -> int:
     """Draw the band of rows [y0, y1) into the fragment lists -> fragments counted. ``depth``: the
-    cull's depth buffer (:func:`_cull_depth`) or None."""
+    cull's depth buffer (:func:`_cull_depth`) or None; ``subset``: the hairs to draw (see
+    :meth:`raster.Geometry.draw_hair`), None for all."""
     import moderngl
 
     res = frame.resolution
@@ -302,7 +330,7 @@ def _raster(ctx, geom, frame, buffers, y0, y1, depth=None) -> int:
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = "<="
     buffers.bind()
-    geom.draw_hair(prog)
+    geom.draw_hair(prog, subset)
     ctx.memory_barrier()
     if depth is not None:
         ctx.depth_func = "<"

@@ -117,9 +117,11 @@ class Geometry:
         self.ctx = ctx
         self.n_hairs = 0 if hairs is None else len(hairs)
         self.hair_buffer = None
+        self.hair_inst = np.zeros((0, 16), np.float32)   # the instance rows, kept for host-side culling
         if self.n_hairs:
             inst = np.concatenate([hairs.P.reshape(-1, 12), hairs.width, hairs.opacity], axis=1)
-            self.hair_buffer = ctx.buffer(np.ascontiguousarray(inst, np.float32).tobytes())
+            self.hair_inst = np.ascontiguousarray(inst, np.float32)
+            self.hair_buffer = ctx.buffer(self.hair_inst.tobytes())
         self.skin_vbo = self.skin_ibo = None
         self.n_triangles = 0
         if skin is not None and len(skin.triangles):
@@ -132,10 +134,13 @@ class Geometry:
     def has_skin(self) -> bool:
         return self.n_triangles > 0
 
-    def draw_hair(self, prog):
-        if not self.n_hairs:
+    def draw_hair(self, prog, subset=None):
+        """Draw every hair, or ``subset`` = (buffer of instance rows, count): some of them (the deep
+        pass's hairs left after culling, :mod:`hairpass.shadow.cull`)."""
+        buffer, count = (self.hair_buffer, self.n_hairs) if subset is None else subset
+        if not count:
             return
-        vao = self._vaos.get(("hair", id(prog)))
+        vao = self._vaos.get(("hair", id(prog))) if subset is None else None
         if vao is None:
             # attributes a program does not use (optimised out) become padding of the same size
             fmt, names = [], []
@@ -146,10 +151,13 @@ class Geometry:
                     names.append(name)
                 else:
                     fmt.append(f"{4 * n}x")
-            vao = self.ctx.vertex_array(prog, [(self.hair_buffer, " ".join(fmt) + "/i", *names)])
-            self._vaos[("hair", id(prog))] = vao
+            vao = self.ctx.vertex_array(prog, [(buffer, " ".join(fmt) + "/i", *names)])
+            if subset is None:
+                self._vaos[("hair", id(prog))] = vao
         import moderngl
-        vao.render(moderngl.TRIANGLE_STRIP, vertices=2 * (SEGMENTS + 1), instances=self.n_hairs)
+        vao.render(moderngl.TRIANGLE_STRIP, vertices=2 * (SEGMENTS + 1), instances=count)
+        if subset is not None:   # a subset's buffer is the caller's: its VAO is not kept
+            vao.release()
 
     def draw_skin(self, prog):
         if not self.has_skin:
