@@ -5,7 +5,10 @@
    With skin, the pass has a depth buffer holding the skin's depth plus a margin
    (``glsl/shadow_cull.frag.glsl``) and the depth test on, writes off: fragments behind the skin are
    culled before the fragment shader runs (the resolve would ignore them; it still cuts at the skin
-   exactly, so the nodes are the same as without culling).
+   exactly, so the nodes are the same as without culling). Before that, whole hairs that could only
+   make such fragments are left out of the draw (``cull.py``: a conservative bound of each hair against
+   a max-depth pyramid of the skin), which saves their vertex work; the first guess of the fragment
+   count comes from the hairs drawn.
    The fragment arrays' size is checked after the pass: if fragments were dropped the pass runs again
    with arrays of the size counted; past the driver's storage-block limit the map is drawn in bands of
    rows (scissor), each resolved before the next is drawn.
