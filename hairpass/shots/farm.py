@@ -59,6 +59,29 @@ def client(workers: int = 0, scheduler: str | None = None, timeout: str = "20s",
         return
     if workers < 1:
         raise HairpassError(f"--workers {workers}: a local farm needs at least 1 worker")
+    with _quiet_dask():
+        yield from _local(workers, dashboard)
+
+
+@contextmanager
+def _quiet_dask():
+    """Dask's own loggers (which set their levels themselves, some to INFO) at ERROR for a local farm's
+    life: its start and close chatter ("Scheduler closing all comms") is not the user's business."""
+    names = ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]
+    before = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        for n, level in before.items():
+            logging.getLogger(n).setLevel(level)
+
+
+def _local(workers: int, dashboard: bool):
+    import dask
+    from distributed import Client, LocalCluster
+
     # quiet workers; a worker's memory is the renderer's business, not Dask's spill heuristics
     with dask.config.set({"distributed.worker.daemon": False, "logging.distributed": "error",
                           "distributed.worker.memory.terminate": False}):
