@@ -234,6 +234,34 @@ def test_a_damaged_cache_entry_is_a_miss(tmp_path):
     assert cache_mod.HairCache(tmp_path).get("ab" * 32) is None
 
 
+def test_the_cache_folder_is_pruned_least_recently_used_first(tmp_path):
+    import os
+
+    from hairpass.model import Hairs
+
+    h = Hairs.from_arrays(np.random.default_rng(0).normal(size=(50, 4, 3)))
+    keys = [c * 64 for c in "abcd"]
+    c = cache_mod.HairCache(tmp_path)  # no pruning needed under the default budget
+    c.put(keys[0], h)
+    size = c.path(keys[0]).stat().st_size
+    c = cache_mod.HairCache(tmp_path, max_bytes=int(2.5 * size))  # room for two entries
+    c.put(keys[1], h)
+    for i, k in enumerate(keys[:2]):  # a known order of use: keys[0] used last
+        os.utime(c.path(k), ns=(10**18 + i, 10**18 + (1 - i)))
+    c.put(keys[2], h)  # three entries: the least recently used (keys[1]) goes
+    assert c.path(keys[0]).exists() and c.path(keys[2]).exists() and not c.path(keys[1]).exists()
+    assert c.pruned == 1
+    os.utime(c.path(keys[2]), ns=(10**18 + 2, 10**18 + 2))  # (file times are as coarse as a kernel tick)
+    assert cache_mod.HairCache(tmp_path).get(keys[0]) is not None  # a read makes it the most recent
+    c.put(keys[3], h)
+    assert sorted(p.stem for p in tmp_path.glob("*/*.npz")) == sorted([keys[0], keys[3]])
+    tiny = cache_mod.HairCache(tmp_path / "tiny", max_bytes=1)  # the entry just written is always kept
+    tiny.put(keys[0], h)
+    assert tiny.path(keys[0]).exists()
+    code, _, err = run_cli("render", "x.toml", "-o", tmp_path / "o.exr", "--cache-size", "-1")
+    assert code == 1 and "--cache-size -1" in err
+
+
 def test_bad_output_pattern_and_frames(tmp_path):
     scene = make_shot(tmp_path / "in", frames=(1,))
     code, _, err = run_cli("render", scene, "-o", tmp_path / "plain.exr", "--frames", "1-2", "--no-progress")

@@ -72,7 +72,7 @@ def test_code_digest_covers_the_python_and_the_shaders():
 def test_frames_rendered_by_other_code_are_named(tmp_path, caplog):
     """A worker of another version (or sources edited mid-run) gives frames that need not match: the
     shot result lists them and the log says so in one line."""
-    def task(scene_path, frame, out_path, cache):
+    def task(scene_path, frame, out_path, cache, cache_size):
         return FrameResult(frame, out_path, True, code="0123456789abcdef" if frame == 3 else shots.code_digest())
 
     scene = make_shot(tmp_path / "in", frames=(1,), still=True)

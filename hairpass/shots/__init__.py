@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import RenderError
-from .cache import HairCache, default_folder
+from .cache import MAX_BYTES, HairCache, default_folder
 from .frames import FrameResult, check_complete, code_digest, code_files, expected_channels, output_path, render_task
 
 log = logging.getLogger("hairpass.shots")
@@ -81,13 +81,14 @@ def plan(scene, output, frames, resume: bool) -> tuple[list, list]:
 
 def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: bool = False,
                 workers: int = 0, scheduler: str | None = None, cache=True, progress: bool | None = None,
-                dashboard: bool = False, task=render_task) -> ShotResult:
+                dashboard: bool = False, task=render_task, cache_size: int | None = MAX_BYTES) -> ShotResult:
     """Render ``frames`` (None: one still) of the scene at ``scene_path`` to ``output`` (a #### pattern).
 
     resume: skip frames whose EXR is already complete (:func:`check_complete`).
     workers / scheduler: a local Dask cluster of N processes / a running scheduler's address; neither:
     this process. dashboard: serve a local farm's Dask dashboard (port 8787) and say where; for a
-    scheduler, say where its dashboard is. cache: True (``$XDG_CACHE_HOME/hairpass/hairs``), a folder, ":memory:", or False.
+    scheduler, say where its dashboard is. cache: True (``$XDG_CACHE_HOME/hairpass/hairs``), a folder, ":memory:", or False;
+    cache_size: the cache folder's budget in bytes, least recently used entries pruned past it (None: no limit).
     progress: a tqdm bar on stderr (None: only when stderr is a terminal).
     Failed frames are in the result (``raise_for_failures`` turns them into an error); the others are written.
     """
@@ -108,7 +109,7 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
         log.warning("resume: %d of %d frames already complete, rendering %d", len(skipped), len(frame_list),
                     len(todo))
     cache_folder = _cache_arg(cache)
-    jobs = [(scene_path, f, str(output_path(output, f)), cache_folder) for f in todo]
+    jobs = [(scene_path, f, str(output_path(output, f)), cache_folder, cache_size) for f in todo]
     bar = tqdm(total=len(jobs), unit="frame", desc="render", file=sys.stderr,
                disable=(None if progress is None else not progress), dynamic_ncols=True)
     done: dict = {}

@@ -10,6 +10,10 @@ the key: they do not change the hairs.
 
 Entries are uncompressed ``.npz`` files (one per key, written atomically), and each process also keeps
 the last entry in memory, so a farm worker on a still shot interpolates once and reads nothing after.
+The folder is kept under a size budget (``MAX_BYTES``, ``--cache-size``): after each new entry the
+least recently used ones (by modification time, which a read refreshes) are deleted until the rest
+fit; the entry just written is never one of them. Farm workers pruning at once only race to delete
+the same file, which is harmless; a reader whose entry vanished has a miss.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from ..model import Hairs
 log = logging.getLogger("hairpass.shots")
 
 FORMAT = 1  # bump when the entry layout changes
+MAX_BYTES = 10 << 30  # a cache folder's default size budget (10 GiB: ~400 frames of 300,000 hairs)
 # scene sections whose values change the hairs (the rest — camera, lights, shading — do not)
 HAIR_SECTIONS = ("hair", "interpolate", "gerrycurl")
 # modules whose source changes the hairs; a missing one is simply not hashed
@@ -117,11 +122,14 @@ def key(scene, frame) -> str:
 class HairCache:
     """Hairs by key, on disk under ``folder`` (None: memory only) and the last one in memory.
 
-    ``hits``/``misses`` count what happened in this process.
+    ``max_bytes``: the folder's size budget (None: none). ``hits``/``misses`` count what happened in
+    this process; ``pruned`` the entries it deleted.
     """
 
-    def __init__(self, folder=None):
+    def __init__(self, folder=None, max_bytes: int | None = MAX_BYTES):
         self.folder = Path(folder) if folder is not None else None
+        self.max_bytes = max_bytes
+        self.pruned = 0
         self._last: tuple[str, Hairs] | None = None
         self.hits = 0
         self.misses = 0
@@ -140,6 +148,9 @@ class HairCache:
         try:
             with np.load(p) as z:
                 hairs = Hairs(**{f.name: z[f.name] for f in fields(Hairs)}).validate()
+            os.utime(p)  # recently used: the last to be pruned
+        except FileNotFoundError:  # pruned by another process just now
+            return None
         except Exception as e:  # a damaged entry is a miss, and is replaced
             log.warning("hair cache: ignoring damaged entry %s (%s)", p, e)
             return None
@@ -153,6 +164,36 @@ class HairCache:
         with atomic_path(self.path(k), suffix=".npz") as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, **{fl.name: getattr(hairs, fl.name) for fl in fields(Hairs)})
+        self.prune(keep=self.path(k))
+
+    def prune(self, keep: Path | None = None) -> int:
+        """Delete the least recently used entries until the folder fits ``max_bytes``; the bytes freed."""
+        if self.folder is None or self.max_bytes is None:
+            return 0
+        entries = []
+        for p in self.folder.glob("*/*.npz"):
+            try:
+                st = p.stat()
+            except FileNotFoundError:
+                continue
+            entries.append((st.st_mtime_ns, st.st_size, p))
+        total = sum(e[1] for e in entries)
+        freed = 0
+        for _, size, p in sorted(entries):  # least recently used first
+            if total <= self.max_bytes:
+                break
+            if p == keep:
+                continue
+            try:
+                p.unlink()
+                freed += size
+                self.pruned += 1
+            except FileNotFoundError:
+                pass
+            total -= size
+        if freed:
+            log.info("hair cache: pruned %.0f MiB to stay within %.1f GiB", freed / 2**20, self.max_bytes / 2**30)
+        return freed
 
     def hairs(self, scene, frame, load) -> tuple[Hairs, bool]:
         """The frame's hairs from the cache, or ``load(scene, frame)`` stored under its key; (hairs, hit)."""

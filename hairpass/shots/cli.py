@@ -23,6 +23,8 @@ def add_arguments(p: argparse.ArgumentParser):
     cache.add_argument("--cache", metavar="DIR",
                        help="interpolated-hair cache folder (default $XDG_CACHE_HOME/hairpass/hairs)")
     cache.add_argument("--no-cache", action="store_true", help="interpolate every frame, store nothing")
+    p.add_argument("--cache-size", type=float, default=10.0, metavar="GB",
+                   help="the cache folder's budget: least recently used hairs are deleted past it (default 10; 0: no limit)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: when stderr is a terminal)")
 
@@ -33,8 +35,13 @@ def run(args) -> int:
 
     frames = parse_frames(args.frames) if args.frames else None
     cache = False if args.no_cache else (args.cache or True)
+    if args.cache_size < 0:
+        from ..errors import InputError
+
+        raise InputError(f"--cache-size {args.cache_size:g}: give a size in GB, or 0 for no limit")
+    cache_size = int(args.cache_size * 2**30) or None
     result = render_shot(args.scene, args.output, frames, resume=args.resume, workers=args.workers,
                          scheduler=args.scheduler, cache=cache, progress=args.progress,
-                         dashboard=args.dashboard)
+                         dashboard=args.dashboard, cache_size=cache_size)
     result.raise_for_failures()
     return 0

@@ -123,18 +123,20 @@ def _scene(scene_path):
     return _scenes[k]
 
 
-def _cache(folder):
+def _cache(folder, max_bytes):
     from .cache import HairCache
 
-    if folder not in _caches:
-        _caches[folder] = HairCache(None if folder == ":memory:" else folder)
-    return _caches[folder]
+    if (folder, max_bytes) not in _caches:
+        _caches[folder, max_bytes] = HairCache(None if folder == ":memory:" else folder, max_bytes)
+    return _caches[folder, max_bytes]
 
 
-def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder: str | None) -> FrameResult:
+def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder: str | None,
+                cache_max_bytes: int | None = None) -> FrameResult:
     """Render one frame to ``out_path`` in this process, with its one shared EGL context.
 
-    ``cache_folder``: the hair cache's folder, ":memory:" for this process's memory only, None for no cache.
+    ``cache_folder``: the hair cache's folder, ":memory:" for this process's memory only, None for no
+    cache; ``cache_max_bytes``: its size budget (None: none).
     Never raises for a bad frame: the result says what went wrong.
     """
     from .. import gl, render
@@ -150,7 +152,7 @@ def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder:
         ctx = gl.shared_context()
         hairs = None
         if cache_folder is not None:
-            hairs, cached = _cache(cache_folder).hairs(scene, frame, render.load_hairs)
+            hairs, cached = _cache(cache_folder, cache_max_bytes).hairs(scene, frame, render.load_hairs)
         render.write_frame(scene, frame, out_path, ctx=ctx, hairs=hairs)
     except HairpassError as e:
         return FrameResult(frame, out_path, False, time.perf_counter() - t0, str(e), cached, worker,
