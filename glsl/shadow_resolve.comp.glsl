@@ -18,7 +18,7 @@
 // Output: a texel's nodes are kept in a local array of HP_SM_LOCAL and then given exactly that much of a
 // scratch pool (atomicAdd); shadow_compact.comp.glsl then moves every texel's nodes into texel order. A
 // texel with more is only counted (counts = (OVERFLOW, n)); the host runs this shader again on those
-// texels alone with hp_sm_second_pass = 1, when the exact count is known and the nodes go straight into
+// texels alone, compiled with HP_SM_SECOND_PASS = 1, when the exact count is known and the nodes go straight into
 // the scratch pool. Past the pool's capacity nothing is written, and the host sees the total and runs
 // again with a larger pool: nothing is ever truncated.
 //
@@ -57,7 +57,6 @@ uniform float hp_sm_zmin;
 uniform float hp_sm_zscale;     // 1 / (zmax - zmin)
 uniform float hp_sm_eps;        // compression tolerance in V, already less the value quantum's half
 uniform uint hp_sm_capacity;    // nodes the scratch pool holds
-uniform int hp_sm_second_pass;
 uniform uint hp_sm_n_redo;
 
 #define HP_SM_END 0xFFFFFFFFu
@@ -72,11 +71,11 @@ uint o_local[HP_SM_LOCAL];
 
 void emit(float z, float w, uint step) {
     uint node = (uint(z) << 9) | (step << 8) | uint(clamp(w, 0.0, 1.0) * 255.0 + 0.5);
-    if (hp_sm_second_pass != 0) {
-        if (o_base + o_n < hp_sm_capacity) hp_sm_pool[o_base + o_n] = node;
-    } else if (o_n < uint(HP_SM_LOCAL)) {
-        o_local[o_n] = node;
-    }
+#if HP_SM_SECOND_PASS
+    if (o_base + o_n < hp_sm_capacity) hp_sm_pool[o_base + o_n] = node;
+#else
+    if (o_n < uint(HP_SM_LOCAL)) o_local[o_n] = node;
+#endif
     o_n += 1u;
 }
 
@@ -86,52 +85,30 @@ void begin(float z, float w) {
 }
 
 void feed(float z, float v) {
+    // straight-line: every case's outcome by selects, then at most one emit per pass (llvmpipe runs
+    // both sides of a branch on its SIMD lanes, so one emit instead of six)
     for (int pass = 0; pass < 2; ++pass) {
-        if (z <= c_z) {   // at the segment's own start: only a jump can reach it
-            if (abs(v - c_w) <= hp_sm_eps) return;
-            float w = min(v, c_w);
-            emit(c_z, w, 1u);
-            begin(c_z, w);
-            return;
-        }
+        bool at_start = z <= c_z;   // at the segment's own start: only a jump can reach it
         float dz = z - c_z;
-        // the band is clipped at 0 so that no segment ends below it (clamping an end afterwards would
-        // tilt the whole segment out of its band)
         float lo = max(c_lo, (max(v - hp_sm_eps, 0.0) - c_w) / dz);
         float hi = min(c_hi, (v + hp_sm_eps - c_w) / dz);
-        if (lo <= hi) {
+        bool fits = !at_start && lo <= hi;
+        if (fits) {
             c_lo = lo; c_hi = hi; l_z = z;
             return;
         }
-        if (c_hi == 0.0) {   // holding c_w fits every vertex since c_z
-            if (l_z == z) {   // ... and this vertex is a jump there: one step node
-                float w = min(v, c_w);
-                emit(z, w, 1u);
-                begin(z, w);
-                return;
-            }
-            if (l_z > c_z) {   // hold up to the last vertex that fitted, then go on from there
-                emit(l_z, c_w, 1u);
-                begin(l_z, c_w);
-                continue;
-            }
-            // nothing fitted since the start (rounding): go straight to the vertex
-            float w = min(v, c_w);
-            emit(z, w, 0u);
-            begin(z, w);
-            return;
-        }
-        // sloped (never the implied segment before the first node: it holds V = 1)
-        if (l_z <= c_z) {
-            float w = min(v, c_w);
-            emit(z, w, 0u);
-            begin(z, w);
-            return;
-        }
+        if (at_start && abs(v - c_w) <= hp_sm_eps) return;
+        bool held = c_hi == 0.0;
+        float vw = min(v, c_w);
+        // the end node: at the vertex (a jump, or nothing fitted), or at the last vertex that fitted
+        bool at_vertex = at_start || (held ? (l_z == z || l_z <= c_z) : l_z <= c_z);
         float m = c_lo > -1e29 ? 0.5 * (c_lo + c_hi) : c_hi;
-        float w = c_w + m * (l_z - c_z);
-        emit(l_z, w, 0u);
-        begin(l_z, w);
+        float ez = at_start ? c_z : (at_vertex ? z : l_z);
+        float ew = at_vertex ? vw : (held ? c_w : c_w + m * (l_z - c_z));
+        uint estep = (at_start || (held && (l_z == z || l_z > c_z))) ? 1u : 0u;
+        emit(ez, ew, estep);
+        begin(ez, ew);
+        if (at_vertex) return;
     }
 }
 
@@ -158,7 +135,7 @@ void main() {
     uint id = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;   // 2D grid: > 65535 groups
     uint local;   // the texel, from the band's first
     ivec2 p;
-    if (hp_sm_second_pass != 0) {
+    if (HP_SM_SECOND_PASS != 0) {
         if (id >= hp_sm_n_redo) return;
         local = hp_sm_redo[id];
         p = ivec2(int(local) % hp_sm_ires, hp_sm_row0 + int(local) / hp_sm_ires);
@@ -180,7 +157,7 @@ void main() {
         return;
     }
     // second pass: the first counted this texel's nodes exactly
-    o_base = hp_sm_second_pass != 0 ? atomicAdd(hp_sm_allocated, hp_sm_out[local].y) : 0u;
+    o_base = HP_SM_SECOND_PASS != 0 ? atomicAdd(hp_sm_allocated, hp_sm_out[local].y) : 0u;
     o_n = 0u;
     // the implied segment before the first node holds V = 1 from the map's near end: flat only
     begin(0.0, 1.0);
@@ -218,7 +195,7 @@ void main() {
             float keep = 1.0 - float(am >> 16) / 65535.0;
             float sum = 0.0;
             for (int s = 0; s < 16; ++s) {
-                if ((am & (1u << uint(s))) != 0u) T[s] *= keep;
+                T[s] *= (am & (1u << uint(s))) != 0u ? keep : 1.0;
                 sum += T[s];
             }
             float zq = floor(clamp((bz[k] - hp_sm_zmin) * hp_sm_zscale, 0.0, 1.0) * HP_SM_ZQ + 0.5);
@@ -247,7 +224,7 @@ void main() {
         feed(zq, 0.0);
     }
     finish();
-    if (hp_sm_second_pass != 0) {
+    if (HP_SM_SECOND_PASS != 0) {
         hp_sm_out[local] = uvec2(o_base, o_n);
     } else if (o_n > uint(HP_SM_LOCAL)) {
         hp_sm_out[local] = uvec2(HP_SM_OVERFLOW, o_n);

@@ -355,8 +355,10 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
     res = frame.resolution
     n = (y1 - y0) * res
     tiles = -(-res // TILE) * (-(-y1 // TILE) - y0 // TILE)   # tiles the band's rows touch
-    prog = raster.compute_program(ctx, "shadow_resolve.comp.glsl",
-                                  {"HP_SM_BATCH": BATCH, "HP_SM_LOCAL": LOCAL, "HP_SM_TILE": TILE})
+    defines = {"HP_SM_BATCH": BATCH, "HP_SM_LOCAL": LOCAL, "HP_SM_TILE": TILE}
+    # the two passes are two programs (a define, not a uniform): the first's code has no path to the pool
+    prog = raster.compute_program(ctx, "shadow_resolve.comp.glsl", {**defines, "HP_SM_SECOND_PASS": 0})
+    prog2 = raster.compute_program(ctx, "shadow_resolve.comp.glsl", {**defines, "HP_SM_SECOND_PASS": 1})
     alloc = ctx.buffer(reserve=4)
     out = _buffer(ctx, "out", 8 * n)
     redo = ctx.buffer(reserve=4)
@@ -377,6 +379,7 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
                             ("hp_sm_zmin", float(frame.zmin)), ("hp_sm_zscale", 1.0 / (frame.zmax - frame.zmin)),
                             ("hp_sm_eps", internal_eps(eps))):
             raster.set_uniform(prog, name, value)
+            raster.set_uniform(prog2, name, value)
         def first_pass():
             alloc.clear()
             for b, unit in ((alloc, 2), (scratch, 5), (out, 6), (redo, 7)):
@@ -417,10 +420,10 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
                 redo = ctx.buffer(todo.tobytes())
                 for b, unit in ((alloc, 2), (scratch, 5), (out, 6), (redo, 7)):
                     b.bind_to_storage_buffer(unit)
-                raster.set_uniform(prog, "hp_sm_capacity", capacity)
-                raster.set_uniform(prog, "hp_sm_second_pass", 1)
-                raster.set_uniform(prog, "hp_sm_n_redo", len(todo))
-                raster.run_compute(prog, len(todo))
+                raster.set_uniform(prog2, "hp_sm_capacity", capacity)
+                raster.set_uniform(prog2, "hp_sm_second_pass", 1)
+                raster.set_uniform(prog2, "hp_sm_n_redo", len(todo))
+                raster.run_compute(prog2, len(todo))
                 ctx.memory_barrier()
                 c = np.frombuffer(out.read(8 * n), np.uint32).reshape(n, 2)
                 used = int(np.frombuffer(alloc.read(), np.uint32)[0])
