@@ -10,7 +10,10 @@
 // Input: the texel's linked list of fragments (shadow_deep.frag.glsl). A list may be any length: it is
 // taken in batches of the HP_SM_BATCH nearest fragments not yet taken, a selection by (depth,
 // alpha|mask, index): fragments that tie on all three are identical, so the result does not depend on
-// the order the raster's atomics linked them in.
+// the order the raster's atomics linked them in. A batch is the first HP_SM_BATCH fragments not yet
+// taken as the list gives them, put in order by rank (each one's place is the count of those before
+// it: the same loops on every SIMD lane, no data-dependent shifting), and then, for a longer list, the
+// rest inserted where nearer than the batch's last (which drops out).
 //
 // Texels are taken in tiles of HP_SM_TILE x HP_SM_TILE (the software rasteriser draws tile by tile, so a
 // tile's fragments lie together in the arrays: the tile's lists stay in cache).
@@ -124,11 +127,28 @@ float quantise_v(float v) {
 }
 
 // the selection's order: depth, then alpha|mask, then index (a tie on all three is the same fragment);
-// alpha|mask is read only on a tie of depth, so the sort moves two words a fragment, not three
-bool before(float za, uint ia, float zb, uint ib) {
-    if (za != zb) return za < zb;
-    uint aa = hp_sm_alpha_mask[ia], ab = hp_sm_alpha_mask[ib];
-    return aa < ab || (aa == ab && ia < ib);
+// every key's three words are read once, when the list is walked, and compared in registers
+bool before(float za, uint aa, uint ia, float zb, uint ab, uint ib) {
+    return za < zb || (za == zb && (aa < ab || (aa == ab && ia < ib)));
+}
+
+float bz[HP_SM_BATCH], sz[HP_SM_BATCH];   // a batch as walked / in order
+uint ba[HP_SM_BATCH], sa[HP_SM_BATCH];
+uint bi[HP_SM_BATCH], si[HP_SM_BATCH];
+
+// the walked entries [0, n) into order: each one's rank is the count of those before it (the keys are
+// distinct). Every lane runs the same loops, so no lane waits on another's data-dependent insertion.
+void rank_sort(int n) {
+    for (int i = 0; i < n; ++i) {
+        float zi = bz[i];
+        uint ai = ba[i], ii = bi[i];
+        int r = 0;
+        for (int j = 0; j < n; ++j) r += before(bz[j], ba[j], bi[j], zi, ai, ii) ? 1 : 0;
+        r = min(r, n - 1);
+        sz[r] = zi;
+        sa[r] = ai;
+        si[r] = ii;
+    }
 }
 
 void main() {
@@ -167,38 +187,57 @@ void main() {
     for (int s = 0; s < 16; ++s) T[s] = 1.0;
     float V = 1.0;
     float last_z = -1e30;
-    uint last_i = 0u;
+    uint last_a = 0u, last_i = 0u;
     bool first = true;
     float step_z = -1.0, step_v = 1.0;   // the step being gathered: its depth and the V before it
-    float bz[HP_SM_BATCH];
-    uint bi[HP_SM_BATCH];
     while (V > 0.0) {
+        // the fragments not yet taken, as the list gives them, up to a batch's worth
         int bn = 0;
+        uint rest = HP_SM_END;   // the first entry past a full batch
         for (uint q = head; q != HP_SM_END; q = hp_sm_next[q]) {
             float z = hp_sm_depth[q];
+            uint a = hp_sm_alpha_mask[q];
             if (skin && z >= z_skin) continue;
-            if (!first && !before(last_z, last_i, z, q)) continue;
-            if (bn == HP_SM_BATCH && !before(z, q, bz[bn - 1], bi[bn - 1])) continue;
-            int k = bn < HP_SM_BATCH ? bn : HP_SM_BATCH - 1;   // insertion, dropping the last if full
-            while (k > 0 && before(z, q, bz[k - 1], bi[k - 1])) {
-                bz[k] = bz[k - 1];
-                bi[k] = bi[k - 1];
+            if (!first && !before(last_z, last_a, last_i, z, a, q)) continue;
+            if (bn == HP_SM_BATCH) {
+                rest = q;
+                break;
+            }
+            bz[bn] = z;
+            ba[bn] = a;
+            bi[bn] = q;
+            bn += 1;
+        }
+        rank_sort(bn);
+        bool over = rest != HP_SM_END;
+        // more than a batch: the rest of the list inserted where nearer than the batch's last, dropping it
+        for (uint q = rest; q != HP_SM_END; q = hp_sm_next[q]) {
+            float z = hp_sm_depth[q];
+            uint a = hp_sm_alpha_mask[q];
+            if (skin && z >= z_skin) continue;
+            if (!first && !before(last_z, last_a, last_i, z, a, q)) continue;
+            if (!before(z, a, q, sz[HP_SM_BATCH - 1], sa[HP_SM_BATCH - 1], si[HP_SM_BATCH - 1])) continue;
+            int k = HP_SM_BATCH - 1;
+            while (k > 0 && before(z, a, q, sz[k - 1], sa[k - 1], si[k - 1])) {
+                sz[k] = sz[k - 1];
+                sa[k] = sa[k - 1];
+                si[k] = si[k - 1];
                 k -= 1;
             }
-            bz[k] = z;
-            bi[k] = q;
-            if (bn < HP_SM_BATCH) bn += 1;
+            sz[k] = z;
+            sa[k] = a;
+            si[k] = q;
         }
         if (bn == 0) break;
         for (int k = 0; k < bn && V > 0.0; ++k) {
-            uint am = hp_sm_alpha_mask[bi[k]];
+            uint am = sa[k];
             float keep = 1.0 - float(am >> 16) / 65535.0;
             float sum = 0.0;
             for (int s = 0; s < 16; ++s) {
                 T[s] *= (am & (1u << uint(s))) != 0u ? keep : 1.0;
                 sum += T[s];
             }
-            float zq = floor(clamp((bz[k] - hp_sm_zmin) * hp_sm_zscale, 0.0, 1.0) * HP_SM_ZQ + 0.5);
+            float zq = floor(clamp((sz[k] - hp_sm_zmin) * hp_sm_zscale, 0.0, 1.0) * HP_SM_ZQ + 0.5);
             if (zq != step_z) {   // a new depth: the step gathered so far is complete
                 if (step_z >= 0.0 && V != step_v) {
                     feed(step_z, step_v);
@@ -209,10 +248,11 @@ void main() {
             }
             V = quantise_v(sum / 16.0);
         }
-        last_z = bz[bn - 1];
-        last_i = bi[bn - 1];
+        last_z = sz[bn - 1];
+        last_a = sa[bn - 1];
+        last_i = si[bn - 1];
         first = false;
-        if (bn < HP_SM_BATCH) break;
+        if (!over) break;
     }
     if (step_z >= 0.0 && V != step_v) {
         feed(step_z, step_v);
