@@ -171,7 +171,7 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
     bands = [(y, min(y + rows, res)) for y in range(0, res, rows)]
     capacity = int(min(max(guess * 1.1 / len(bands), 1 << 16), cap_max))
     buffers = _Buffers(ctx, max_rows * res, capacity)
-    index = np.zeros((res, res, 2), np.uint32)
+    index = None   # made on the second band (one band's index is the map's: no copy)
     pools, total, n_frag, passes, most = [], 0, 0, 0, 0
     depth = None
     try:
@@ -206,7 +206,12 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
                 continue
             band_index, band_pool = band
             band_index[..., 0] += np.uint32(total)
-            index[y0:y1] = band_index
+            if index is None and (y0, y1) == (0, res):
+                index = band_index
+            else:
+                if index is None:
+                    index = np.zeros((res, res, 2), np.uint32)
+                index[y0:y1] = band_index
             pools.append(band_pool)
             total += len(band_pool)
             if total >= 1 << 32:
@@ -217,7 +222,9 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
             depth.release()
     if key is not None:
         _last_count[key] = n_frag
-    pool = np.concatenate(pools) if pools else np.zeros(0, np.uint32)
+    if index is None:
+        index = np.zeros((res, res, 2), np.uint32)
+    pool = pools[0] if len(pools) == 1 else np.concatenate(pools) if pools else np.zeros(0, np.uint32)
     return DeepResult(index, pool, n_frag, passes, n_hairs)
 
 
