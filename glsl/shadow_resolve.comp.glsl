@@ -70,16 +70,18 @@ uniform uint hp_sm_n_redo;
 // eps of every vertex up to l_z, the furthest that fitted
 float c_z, c_w, c_lo, c_hi, l_z;
 uint o_base, o_n;
-uint o_local[HP_SM_LOCAL];
+uint o_local[HP_SM_LOCAL + 1];
 
-void emit(float z, float w, uint step) {
+// a node, if ``e``: written without a branch in the first pass (a node not kept goes to the next free
+// slot, which the next node overwrites; past HP_SM_LOCAL into the last slot, counted only)
+void emit(bool e, float z, float w, uint step) {
     uint node = (uint(z) << 9) | (step << 8) | uint(clamp(w, 0.0, 1.0) * 255.0 + 0.5);
 #if HP_SM_SECOND_PASS
-    if (o_base + o_n < hp_sm_capacity) hp_sm_pool[o_base + o_n] = node;
+    if (e && o_base + o_n < hp_sm_capacity) hp_sm_pool[o_base + o_n] = node;
 #else
-    if (o_n < uint(HP_SM_LOCAL)) o_local[o_n] = node;
+    o_local[min(o_n, uint(HP_SM_LOCAL))] = node;
 #endif
-    o_n += 1u;
+    o_n += e ? 1u : 0u;
 }
 
 void begin(float z, float w) {
@@ -88,19 +90,16 @@ void begin(float z, float w) {
 }
 
 void feed(float z, float v) {
-    // straight-line: every case's outcome by selects, then at most one emit per pass (llvmpipe runs
-    // both sides of a branch on its SIMD lanes, so one emit instead of six)
-    for (int pass = 0; pass < 2; ++pass) {
+    // straight-line: every case's outcome by selects, one emit per pass, no branch but the loop's
+    // (llvmpipe runs both sides of a branch on its SIMD lanes)
+    bool live = true;
+    for (int pass = 0; pass < 2 && live; ++pass) {
         bool at_start = z <= c_z;   // at the segment's own start: only a jump can reach it
         float dz = z - c_z;
         float lo = max(c_lo, (max(v - hp_sm_eps, 0.0) - c_w) / dz);
         float hi = min(c_hi, (v + hp_sm_eps - c_w) / dz);
         bool fits = !at_start && lo <= hi;
-        if (fits) {
-            c_lo = lo; c_hi = hi; l_z = z;
-            return;
-        }
-        if (at_start && abs(v - c_w) <= hp_sm_eps) return;
+        bool e = !fits && !(at_start && abs(v - c_w) <= hp_sm_eps);
         bool held = c_hi == 0.0;
         float vw = min(v, c_w);
         // the end node: at the vertex (a jump, or nothing fitted), or at the last vertex that fitted
@@ -109,17 +108,21 @@ void feed(float z, float v) {
         float ez = at_start ? c_z : (at_vertex ? z : l_z);
         float ew = at_vertex ? vw : (held ? c_w : c_w + m * (l_z - c_z));
         uint estep = (at_start || (held && (l_z == z || l_z > c_z))) ? 1u : 0u;
-        emit(ez, ew, estep);
-        begin(ez, ew);
-        if (at_vertex) return;
+        emit(e, ez, ew, estep);
+        // fitted: the window narrowed; a node: a new segment from it; else unchanged
+        c_lo = fits ? lo : (e ? -1e30 : c_lo);
+        c_hi = fits ? hi : (e ? 0.0 : c_hi);
+        l_z = fits ? z : (e ? ez : l_z);
+        c_z = e ? ez : c_z;
+        c_w = e ? ew : c_w;
+        live = e && !at_vertex;
     }
 }
 
 void finish() {
-    if (l_z > c_z && c_hi < 0.0) {   // a flat last segment is the last node's value held: no node
-        float m = c_lo > -1e29 ? 0.5 * (c_lo + c_hi) : c_hi;
-        emit(l_z, c_w + m * (l_z - c_z), 0u);
-    }
+    // a flat last segment is the last node's value held: no node
+    float m = c_lo > -1e29 ? 0.5 * (c_lo + c_hi) : c_hi;
+    emit(l_z > c_z && c_hi < 0.0, l_z, c_w + m * (l_z - c_z), 0u);
 }
 
 float quantise_v(float v) {
