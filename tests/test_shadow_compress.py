@@ -158,3 +158,23 @@ def test_result_does_not_depend_on_fragment_order(gl):
         again = deep.resolve_fragments(gl, frame(), texel[p], depth[p], alpha[p], mask[p], eps=0.02,
                                        skin_depth=skin)
         assert np.array_equal(first[0], again[0]) and np.array_equal(first[1], again[1])
+
+
+@pytest.mark.parametrize("batch", [4, 7])
+def test_batch_size_does_not_change_nodes(gl, monkeypatch, batch):
+    """A batch is sorted by rank; a list longer than a batch has its rest inserted and the next batch
+    starts past the last taken key. A small batch sends the same lists through many batches (ties of
+    depth, opacity and coverage straddling their boundaries) that one batch of 64 sorts by rank
+    alone: the nodes are the same, bit for bit."""
+    texel, depth, alpha, mask, skin = random_lists(5, long_texels=0)
+    rng = np.random.default_rng(6)
+    alpha = np.round(alpha, 1)
+    mask[rng.random(len(mask)) < 0.5] = 0xFFFF
+    depth[rng.random(len(depth)) < 0.3] = 0.25   # runs of equal keys longer than a batch
+    lists = (texel, depth, alpha, mask)
+    monkeypatch.setattr(deep, "BATCH", 64)   # every list (< 40) in one batch
+    whole = deep.resolve_fragments(gl, frame(), *lists, eps=0.02, skin_depth=skin)
+    monkeypatch.setattr(deep, "BATCH", batch)
+    split = deep.resolve_fragments(gl, frame(), *lists, eps=0.02, skin_depth=skin)
+    assert np.array_equal(whole[0], split[0]) and np.array_equal(whole[1], split[1])
+    assert len(whole[1]) > RES * RES   # the lists made nodes
