@@ -14,6 +14,7 @@ interleaved, as ratios.
 
     .venv/bin/python bench/bench_shadow.py [--hairs 300000] [--res 2048] [--ref-res 4096] [--repeat 3]
                                            [--cull-only] [--configs "unculled,fragment cull,..."]
+                                           [--resolve [--resolve-variants a.comp.glsl,...]]
 
 The machine is shared: the deep build's wall time is the best of --repeat builds, printed with the CPU
 seconds it took (all threads). To compare with another version of the package, run this same script
@@ -74,6 +75,52 @@ def points(hairs: Hairs, skin: Mesh, n: int, seed=2):
     return on_hair, on_skin
 
 
+def compare_resolve(ctx, light, hairs, skin, res, repeat, cpu, variants):
+    """The resolve alone (sort, transmittance, compression, compaction) of one raster's fragment lists,
+    the current shader and ``variants`` (other shader files in glsl/, e.g. a copy being tried),
+    interleaved, best of ``repeat`` and the median of the paired ratios, nodes checked identical."""
+    from hairpass.shadow import lightspace, raster
+
+    s = sc.from_dict({"light": [{**light, "shadow": "deep", "shadow_resolution": res, "shadow_error": 0.01}]})
+    frame = lightspace.fit(s.lights[0], *shadow._points(hairs, skin))
+    geom = raster.Geometry(ctx, hairs, skin)
+    skin_tex = raster.nearest_depth(ctx, geom, frame, "skin")
+    r = deep.build(ctx, geom, frame, 0.01, skin_tex, key=(light["name"], res),
+                   estimate=deep.estimate_fragments(hairs, frame))
+    if r.passes != 1:
+        raise SystemExit("--resolve needs the map drawn in one band")
+    orig = raster.compute_program
+
+    def run(name):   # the kept work buffers still hold the lists of the build above
+        def program(c, n, defines=None):
+            return orig(c, name if n == "shadow_resolve.comp.glsl" else n, defines)
+        deep.raster.compute_program = program
+        try:
+            t0, c0 = time.perf_counter(), cpu()
+            out = deep._resolve(ctx, deep._Buffers(ctx, res * res, r.fragments), r.fragments, skin_tex, frame,
+                                0.01, 0, res, raster.ssbo_limit(ctx))
+            return time.perf_counter() - t0, cpu() - c0, out
+        finally:
+            deep.raster.compute_program = orig
+
+    names = ["shadow_resolve.comp.glsl"] + variants
+    ref = {n: run(n)[2] for n in names}   # compiles each
+    rounds = []
+    for _ in range(repeat):
+        rounds.append({n: run(n)[:2] for n in names})
+    print(f"resolve alone, deep {res}² {light['type']}, {r.fragments / 1e6:.1f} M fragments, best of {repeat}:")
+    for n in names:
+        t, c = min(rd[n] for rd in rounds)
+        rw = np.median([rd[n][0] / rd[names[0]][0] for rd in rounds])
+        rc = np.median([rd[n][1] / rd[names[0]][1] for rd in rounds])
+        same = ref[n] is not None and all(np.array_equal(a, b) for a, b in zip(ref[n], ref[names[0]]))
+        print(f"  {n:<34} {t:.3f} s ({c:.2f} CPU s): paired x{rw:.3f} wall, x{rc:.3f} CPU; "
+              f"nodes {'identical' if same else 'DIFFERENT'}")
+    skin_tex.release()
+    geom.release()
+    print()
+
+
 CONFIGS = {"unculled": {"cull": False}, "fragment cull": {"hair_cull": False}, "hair + fragment cull": {}}
 
 
@@ -119,6 +166,11 @@ def main():
     ap.add_argument("--lookups", type=int, default=1920 * 1080)
     ap.add_argument("--repeat", type=int, default=3, help="deep e=0.01 builds, the best one reported")
     ap.add_argument("--cull-only", action="store_true", help="only the comparison of the culling configurations")
+    ap.add_argument("--resolve", action="store_true",
+                    help="only the resolve alone, of the current shader and --resolve-variants (for an A/B "
+                         "of the shader, LP_NUM_THREADS=1 gives steadier figures on a shared machine)")
+    ap.add_argument("--resolve-variants", default="",
+                    help="comma-separated shader files in glsl/ to time against shadow_resolve.comp.glsl")
     ap.add_argument("--configs", default="fragment cull,hair + fragment cull",
                     help="comma-separated, of: " + ", ".join(CONFIGS) + " (the first is the baseline)")
     args = ap.parse_args()
@@ -148,6 +200,10 @@ def main():
 
     print(f"{args.hairs} hairs, sphere skin of {len(skin.triangles)} triangles; light {light['direction']}")
     shadow.build(ctx, sc.from_dict({"light": [{**light, "shadow_resolution": 256}]}), hairs, skin)  # warm-up
+    if args.resolve:
+        variants = [v.strip() for v in args.resolve_variants.split(",") if v.strip()]
+        compare_resolve(ctx, light, hairs, skin, args.res, args.repeat, cpu, variants)
+        return
     compare_cull(ctx, light, hairs, skin, args.res, args.repeat, cpu, [c.strip() for c in args.configs.split(",")])
     if args.cull_only:
         return
