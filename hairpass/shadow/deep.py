@@ -396,7 +396,7 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
             raster.set_uniform(prog, "hp_sm_n_redo", 0)
             raster.run_compute(prog, tiles * TILE * TILE)
             ctx.memory_barrier()
-            return np.frombuffer(out.read(8 * n), np.uint32).reshape(n, 2)
+            return _read_counts(out, n)
 
         c = first_pass()
         used = int(np.frombuffer(alloc.read(), np.uint32)[0])
@@ -432,24 +432,33 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
                 raster.set_uniform(prog2, "hp_sm_n_redo", len(todo))
                 raster.run_compute(prog2, len(todo))
                 ctx.memory_barrier()
-                c = np.frombuffer(out.read(8 * n), np.uint32).reshape(n, 2)
+                c = _read_counts(out, n)
                 used = int(np.frombuffer(alloc.read(), np.uint32)[0])
         if used > capacity:
             raise RenderError(f"deep shadow resolve: {used} nodes allocated in a pool of {capacity}")
         cnt = c[:, 1]
-        dst = np.zeros(n, np.uint32)
+        dst = np.empty(n, np.uint32)
+        dst[0] = 0
         np.cumsum(cnt[:-1], out=dst[1:])
         pool = np.zeros(0, np.uint32)
         total = int(cnt.sum(dtype=np.int64))
         if total:
             pool = _compact(ctx, out, dst, scratch, n, total)
+        c[:, 0] = dst   # the counts' array becomes the index: (offset, count), no new one
     finally:
         for b in (alloc, redo):   # out and scratch are kept work buffers
             b.release()
         if dummy is not None:
             dummy.release()
-    index = np.stack([dst, cnt], axis=1).reshape(y1 - y0, res, 2)
-    return index, pool
+    return c.reshape(y1 - y0, res, 2), pool
+
+
+def _read_counts(out, n: int) -> np.ndarray:
+    """The resolve's (scratch offset, count) per texel, read straight into a new (n, 2) array (no bytes
+    object in between: fewer fresh pages, which the system zeroes)."""
+    c = np.empty((n, 2), np.uint32)
+    out.read_into(c, 8 * n)
+    return c
 
 
 def _compact(ctx, out, dst: np.ndarray, scratch, n: int, total: int) -> np.ndarray:
