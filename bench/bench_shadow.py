@@ -16,6 +16,9 @@ interleaved, as ratios.
                                            [--cull-only] [--configs "unculled,fragment cull,..."]
                                            [--resolve [--resolve-variants a.comp.glsl,...]]
 
+--resolve times the resolve alone (one raster's lists) with the current shader and with
+--resolve-variants (other shader files in glsl/), interleaved, nodes checked identical.
+
 The machine is shared: the deep build's wall time is the best of --repeat builds, printed with the CPU
 seconds it took (all threads). To compare with another version of the package, run this same script
 with that version first on PYTHONPATH.

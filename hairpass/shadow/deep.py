@@ -14,7 +14,8 @@
    rows (scissor), each resolved before the next is drawn.
 2. Resolve (``glsl/shadow_resolve.comp.glsl``, texels in 64 x 64 tiles, as llvmpipe drew them, so
    that a tile's lists stay in cache): per texel, the fragments in depth order give the
-   box-prefiltered visibility V(z) of its 16 samples, the skin ends it at 0, and it is compressed to a
+   box-prefiltered visibility V(z) of its 16 samples (sorted in batches by rank, code written for
+   llvmpipe's SIMD lanes: selects, not branches), the skin ends it at 0, and it is compressed to a
    piecewise-linear function with steps within ``eps`` (the paper's §4); a texel's nodes go to a scratch
    pool with exactly the room they need (texels of more than ``LOCAL`` nodes in a second pass, the
    pool grown if short).
