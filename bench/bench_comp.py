@@ -12,7 +12,7 @@ each beside a plain numpy script doing the same arithmetic with the same EXR rea
   * ``hairpass comp`` over --frames frames (copies of the one frame): per frame in this process, and
     on a local farm of one process per core (``--workers``; the farm's start is printed apart).
 Times are medians of --repeat frames after a first one (which also pays for fresh memory pages); the
-process keeps freed memory for the next frame, as ``hairpass comp`` does (comp.batch.reuse_freed_memory).
+process keeps freed memory for the next frame, as ``hairpass comp`` does (hairpass.memory).
 Run: .venv/bin/python bench/bench_comp.py [--passes FILE] [--repeat 5]  (numbers depend on the load).
 """
 
@@ -33,6 +33,7 @@ from comp import batch, presets
 from comp.nodes.io import _STANDARD, write
 from comp.synthetic import passes
 from hairpass import exr
+from hairpass.memory import reuse_freed_memory
 
 W, H = 1920, 1080
 
@@ -129,7 +130,7 @@ def bench_batch(src: Path, tmp: Path, compression: str, n_frames: int, workers: 
 
 
 def main() -> int:
-    batch.reuse_freed_memory()  # as `hairpass comp` does
+    reuse_freed_memory()  # as `hairpass comp` does
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--passes", help="a rendered passes EXR with two or more lights (default: synthetic)")
     ap.add_argument("--repeat", type=int, default=5, help="frames timed per figure (median)")

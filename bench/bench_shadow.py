@@ -169,6 +169,8 @@ def main():
     ap.add_argument("--lookups", type=int, default=1920 * 1080)
     ap.add_argument("--repeat", type=int, default=3, help="deep e=0.01 builds, the best one reported")
     ap.add_argument("--cull-only", action="store_true", help="only the comparison of the culling configurations")
+    ap.add_argument("--fresh-pages", action="store_true",
+                    help="hand freed memory back to the system (the library's default outside the commands)")
     ap.add_argument("--resolve", action="store_true",
                     help="only the resolve alone, of the current shader and --resolve-variants (for an A/B "
                          "of the shader, LP_NUM_THREADS=1 gives steadier figures on a shared machine)")
@@ -180,6 +182,10 @@ def main():
 
     ctx = create_context()
     print(f"GL_RENDERER: {renderer(ctx)}; hairpass.shadow from {shadow.__file__}")
+    if not args.fresh_pages:
+        from hairpass.memory import reuse_freed_memory
+
+        reuse_freed_memory()  # as `hairpass render` does: a build's freed buffers serve the next one
     hairs, skin = fur(args.hairs), sphere()
     light = {"name": "key", "type": "distant", "direction": [-0.4, -1.0, -0.3]}
     on_hair, on_skin = points(hairs, skin, 100_000)

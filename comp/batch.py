@@ -59,26 +59,6 @@ def run(graph: Graph, frames: list[int] | None = None, output=None, png=None, di
     return written
 
 
-def reuse_freed_memory() -> bool:
-    """Keep the memory of a finished frame for the next one instead of handing it back to the system.
-
-    glibc gives big blocks back when they are freed (and its heap's top past a threshold), so every
-    frame of a batch pays again for fresh pages: the kernel zeroes them on first touch, about a fifth
-    of a 1080p frame's time here. A batch process allocates the same sizes frame after frame, so it
-    keeps them: blocks under 1 GiB come from the heap and the heap is never trimmed (its size stays
-    at the largest frame's). Called by ``hairpass comp`` (a process of its own); a no-op where the C
-    library is not glibc. Returns whether it took effect.
-    """
-    import ctypes
-
-    try:
-        libc = ctypes.CDLL("libc.so.6")
-        M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
-        return bool(libc.mallopt(M_MMAP_THRESHOLD, 1 << 30)) and bool(libc.mallopt(M_TRIM_THRESHOLD, 2**31 - 1))
-    except (OSError, AttributeError):
-        return False
-
-
 def frame(graph: Graph, f: int | None, output=None, png=None, display: str = "sRGB", layers=("",),
           proxy: float = 1.0, roi=None, compression: str = "zip") -> list[Path]:
     """One frame of :func:`run`: the files it wrote."""
@@ -106,7 +86,6 @@ def _task(text: str, f: int | None, opts: dict, threads: int) -> list[str] | str
     """A farm task: one frame of the graph file ``text``; the files written, or the error as text."""
     from .fileformat import loads
 
-    reuse_freed_memory()  # a worker process composites frame after frame
     try:
         g = loads(text)
         g.threads = threads

@@ -51,6 +51,7 @@ def _apply_set(g, spec: str):
 
 def run(args) -> int:
     from hairpass.files import parse_frames
+    from hairpass.memory import reuse_freed_memory
 
     from . import batch, fileformat, presets
     from .graph import GraphError
@@ -86,7 +87,7 @@ def run(args) -> int:
             return 0
         raise GraphError("nothing to write: give -o comp.####.exr (or --png, or a graph with Write nodes)")
     frames = parse_frames(args.frames) if args.frames else None
-    batch.reuse_freed_memory()
+    reuse_freed_memory()  # frame after frame of the same sizes
     written = batch.run(g, frames, args.output, args.png, args.display, proxy=args.proxy,
                         progress=not args.no_progress, compression=args.compression, workers=args.workers,
                         scheduler=args.scheduler)

@@ -33,6 +33,9 @@ def run(args) -> int:
     from ..files import parse_frames
     from . import render_shot
 
+    from ..memory import reuse_freed_memory
+
+    reuse_freed_memory()  # frame after frame of the same sizes
     frames = parse_frames(args.frames) if args.frames else None
     cache = False if args.no_cache else (args.cache or True)
     if args.cache_size < 0:

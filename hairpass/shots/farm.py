@@ -92,6 +92,9 @@ def _local(workers: int, dashboard: bool):
         try:
             c = Client(cluster)
             try:
+                from ..memory import reuse_freed_memory
+
+                c.run(reuse_freed_memory)  # each worker renders or composites frame after frame
                 yield c
             finally:
                 c.close()
