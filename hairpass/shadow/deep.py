@@ -53,6 +53,8 @@ Z_LEVELS = (1 << Z_BITS) - 1   # quantised depth: 0 .. Z_LEVELS over [zmin, zmax
 Z_QUANTUM = 1.0 / Z_LEVELS
 STEP = 1 << 8                  # the node's step bit
 TILE = 64                      # the resolve takes texels in tiles this wide (llvmpipe draws 64 x 64 tiles)
+REGIONS = 16                   # fragment slots taken from this many regions, by 64 x 64 tile (a power of 2; 0: one counter)
+MIN_TILES = 16                 # regions only where a band has this many tiles per region (1024²: 16): else one counter
 OVERFLOW = 0xFFFFFFFF          # the resolve's mark of a texel with more than LOCAL nodes
 END = 0xFFFFFFFF               # the end of a fragment list
 HOLD = 0xFFFFFFFF              # deep EXR: the V-before vertex of a step (not a node)
@@ -264,7 +266,7 @@ class _Buffers:
     def __init__(self, ctx, n_texels: int, capacity: int):
         self.ctx = ctx
         self.heads = _buffer(ctx, "heads", n_texels * 4)
-        self.counter = _buffer(ctx, "counter", 4)
+        self.counter = _buffer(ctx, "counters", 64 * (REGIONS + 1))
         self.capacity = 0
         self.arrays = []
         self.grow(capacity)
@@ -313,20 +315,29 @@ def _cull_depth(ctx, frame: LightFrame, skin_tex):
     return depth
 
 
-def _raster(ctx, geom, frame, buffers, y0, y1, depth=None, subset=None) -> int:
+def _raster(ctx, geom, frame, buffers, y0, y1, depth=None, subset=None, regions: bool = True) -> int:
     """Draw the band of rows [y0, y1) into the fragment lists -> fragments counted. ``depth``: the
     cull's depth buffer (:func:`_cull_depth`) or None; ``subset``: the hairs to draw (see
-    :meth:`raster.Geometry.draw_hair`), None for all."""
+    :meth:`raster.Geometry.draw_hair`), None for all.
+
+    The slots come from ``REGIONS`` regions of ¾ of the arrays, by 64 x 64 tile, and a spare part (the
+    last ¼) that a full region spills into (``glsl/shadow_deep.frag.glsl``): two raster threads do not
+    share a counter or a cache line of the arrays. If the fragments fit the arrays but the spare part
+    was too small for the regions' spill (hair crowded into a few tiles), the band is drawn again with
+    every slot from the spare part (``regions=False``, one counter: any order gives the same nodes)."""
     import moderngl
 
     res = frame.resolution
     buffers.heads.clear(chunk=b"\xff\xff\xff\xff")
     buffers.counter.clear()
-    prog = raster.ribbon_program(ctx, "shadow_deep.frag.glsl")
+    prog = raster.ribbon_program(ctx, "shadow_deep.frag.glsl", {"HP_SM_REGIONS": REGIONS})
+    tiles = -(-res // 64) * (-(-y1 // 64) - y0 // 64)   # the 64 x 64 tiles the band touches
+    region = buffers.capacity * 3 // 4 // REGIONS if REGIONS and regions and tiles >= MIN_TILES * REGIONS else 0
     raster.set_frame(prog, frame)
     raster.set_uniform(prog, "hp_sm_dilate", raster.DILATE)
     raster.set_uniform(prog, "hp_sm_min_width", raster.MIN_WIDTH)
     raster.set_uniform(prog, "hp_sm_capacity", int(buffers.capacity))
+    raster.set_uniform(prog, "hp_sm_region", int(region))
     raster.set_uniform(prog, "hp_sm_ires", int(res))
     raster.set_uniform(prog, "hp_sm_row0", int(y0))
     ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
@@ -348,7 +359,13 @@ def _raster(ctx, geom, frame, buffers, y0, y1, depth=None, subset=None) -> int:
         ctx.disable(moderngl.DEPTH_TEST)
     fbo.scissor = None
     raster.release_framebuffer(ctx, fbo)
-    return int(np.frombuffer(buffers.counter.read(), np.uint32)[0])
+    c = np.frombuffer(buffers.counter.read(), np.uint32).reshape(-1, 16)[:REGIONS + 1, 0].astype(np.int64)
+    if not region:
+        return int(c[0])
+    total = int(np.minimum(c[1:], region).sum() + c[0])
+    if c[0] > buffers.capacity - REGIONS * region and total <= buffers.capacity:
+        return _raster(ctx, geom, frame, buffers, y0, y1, depth, subset, regions=False)
+    return total
 
 
 def pool_guess(n_frag: int, n_texels: int) -> int:
