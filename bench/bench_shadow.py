@@ -14,6 +14,8 @@ interleaved, as ratios.
 
     .venv/bin/python bench/bench_shadow.py [--hairs 300000] [--res 2048] [--ref-res 4096] [--repeat 3]
                                            [--cull-only] [--configs "unculled,fragment cull,..."]
+                                           (--configs "one counter,hair + fragment cull": the raster's
+                                           fragment slots from one counter against regions by tile)
                                            [--resolve [--resolve-variants a.comp.glsl,...]]
 
 --resolve times the resolve alone (one raster's lists) with the current shader and with
@@ -124,13 +126,18 @@ def compare_resolve(ctx, light, hairs, skin, res, repeat, cpu, variants):
     print()
 
 
-CONFIGS = {"unculled": {"cull": False}, "fragment cull": {"hair_cull": False}, "hair + fragment cull": {}}
+CONFIGS = {"unculled": {"cull": False}, "fragment cull": {"hair_cull": False}, "hair + fragment cull": {},
+           # the default build with the raster's fragment slots from one counter (deep.REGIONS = 0), as before
+           # the regions by tile
+           "one counter": {"regions": 0}}
 
 
 def compare_cull(ctx, light, hairs, skin, res, repeat, cpu, names):
     """The deep e=0.01 build in the configurations ``names`` (of CONFIGS: no culling, culling of
     fragments behind the skin by the depth test, and that plus whole hairs left out of the draw),
-    interleaved, best of ``repeat``, each a ratio to the first."""
+    interleaved, best of ``repeat``, each a ratio to the first; ``one counter``: the default build with
+    the raster's slots from one counter instead of regions by tile (``deep.REGIONS``)."""
+    regions = deep.REGIONS
     for kind, lt in (("distant", light), ("spot", {"name": "fill", "type": "spot", "position": [1.5, 2.5, 1.0],
                                                    "direction": [-1.5, -2.5, -1.0], "cone_angle": 50.0})):
         s = sc.from_dict({"light": [{**lt, "shadow": "deep", "shadow_resolution": res, "shadow_error": 0.01}]})
@@ -141,9 +148,12 @@ def compare_cull(ctx, light, hairs, skin, res, repeat, cpu, names):
                 deep._last_count.pop(key, None)
                 if name in counts:
                     deep._last_count[key] = counts[name]
+                kw = dict(CONFIGS[name])
+                deep.REGIONS = kw.pop("regions", regions)
                 t0, c0 = time.perf_counter(), cpu()
-                m = shadow.build_light(ctx, s.lights[0], hairs, skin, shadow.light_options(s, 0), **CONFIGS[name])
+                m = shadow.build_light(ctx, s.lights[0], hairs, skin, shadow.light_options(s, 0), **kw)
                 t, c = time.perf_counter() - t0, cpu() - c0
+                deep.REGIONS = regions
                 counts[name] = m.stats["fragments"]
                 if _ and (name not in best or t < best[name][0]):
                     best[name] = (t, c)

@@ -8,7 +8,9 @@
    exactly, so the nodes are the same as without culling). Before that, whole hairs that could only
    make such fragments are left out of the draw (``cull.py``: a conservative bound of each hair against
    a max-depth pyramid of the skin), which saves their vertex work; the first guess of the fragment
-   count comes from the hairs drawn.
+   count comes from the hairs drawn. A fragment's slot comes from one of ``REGIONS`` regions of the
+   arrays picked by its 64 x 64 tile, each with its own counter (see :func:`_raster`), so that
+   llvmpipe's two raster threads do not contend on one counter and one set of cache lines.
    The fragment arrays' size is checked after the pass: if fragments were dropped the pass runs again
    with arrays of the size counted; past the driver's storage-block limit the map is drawn in bands of
    rows (scissor), each resolved before the next is drawn.
