@@ -208,8 +208,11 @@ def main():
 
     def one(mode, res, eps=0.01, repeat=1):
         s = sc.from_dict({"light": [{**light, "shadow": mode, "shadow_resolution": res, "shadow_error": eps}]})
-        best = None
+        best = maps = None
         for _ in range(repeat):
+            if maps is not None:  # as a render does between frames: the last frame's maps are let go
+                maps.release()
+                maps = None
             t0, c0 = time.perf_counter(), cpu()
             maps = shadow.build(ctx, s, hairs, skin)
             dt = time.perf_counter() - t0
