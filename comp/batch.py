@@ -4,8 +4,9 @@ Frames run one after another in this process (each on every core, in strips), or
 render farm of ``hairpass render`` (:mod:`hairpass.shots.farm`: ``workers`` local Dask processes, one
 thread each, or a running cluster at ``scheduler``). The EXR bindings decode a ZIP file on one
 thread while holding Python's lock, so frames in parallel processes are what keeps every core busy
-over a sequence; each farm frame is computed on one thread. Every worker gets the graph as its JSON file text (declarative: nothing but data
-crosses), with the files it reads and writes as absolute paths.
+over a sequence; each farm frame is computed on one thread. Every worker gets the graph as its JSON
+file text (declarative: nothing but data crosses), with the files it reads and writes as absolute
+paths.
 """
 
 from __future__ import annotations
@@ -33,8 +34,8 @@ def run(graph: Graph, frames: list[int] | None = None, output=None, png=None, di
     ``output``: EXR file or pattern for the output node's ``layers`` (``compression``, lossless, as
     hairpass.exr.LOSSLESS names them); ``png``: a preview of it through ``display``; besides these
     every Write node in the graph runs. ``workers`` / ``scheduler``: the frames as farm tasks (see the
-    module), or on ``client``, a ``distributed.Client`` kept open across runs. Returns the files written. Each file is written whole or not at all, so a failed frame
-    leaves the others intact; on the farm every other frame still runs, and the failures are raised
+    module), or on ``client``, a ``distributed.Client`` kept open across runs. Returns the files
+    written. Each file is written whole or not at all, so a failed frame leaves the others intact; on the farm every other frame still runs, and the failures are raised
     together at the end.
     """
     writes = graph.writes()

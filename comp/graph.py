@@ -521,7 +521,7 @@ class Graph:
             box = full_box(fmt)
         x0, y0, x1, y1 = box
         step = self.strip_rows or -(-(y1 - y0) // (STRIPS_PER_THREAD * self.threads))
-        if y1 - y0 <= step or step < 1:
+        if y1 - y0 <= step:
             return None
         reqs = [replace(req, box=(x0, r, x1, min(r + step, y1))) for r in range(y0, y1, step)]
         pull = lambda r: self._pull(name, r, hashes, memo, strip=req)
@@ -533,7 +533,7 @@ class Graph:
         out = join_rows(parts)
         for a in out.layers.values():  # as read-only as the cached strips it is made of
             a.flags.writeable = False
-        return out if req.box is not None else replace(out, box=full_box(out.format))
+        return out
 
     def _format(self, name: str, req: Request, hashes: dict, memo: dict):
         """The picture size a pointwise chain makes: that of what it stands on (None: only sources)."""

@@ -90,7 +90,9 @@ def build_light(ctx, light, hairs, skin=None, options: dict | None = None, geom=
             skin_tex = raster.nearest_depth(ctx, geom, m.frame, "skin")
         if mode == "deep":
             key = (light.name, m.frame.resolution)   # a count from the last build is the better guess
-            est = None if key in deep._last_count else deep.estimate_fragments(hairs, m.frame)
+            # (with the skin, the build guesses from the hairs left after its cull)
+            est = None if key in deep._last_count or (cull and hair_cull and skin_tex is not None) \
+                else deep.estimate_fragments(hairs, m.frame)
             r = deep.build(ctx, geom, m.frame, m.eps, skin_tex, key=key, estimate=est, cull=cull,
                            hair_cull=hair_cull)
             m.index, m.pool = r.index, r.pool

@@ -168,7 +168,7 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
             subset = (buf, n_hairs)
         else:
             subset = (None, 0)
-        if estimate is not None and key not in _last_count:   # the hairs drawn and what of them is seen
+        if key not in _last_count:   # the guess from the hairs drawn and what of them is seen
             estimate = hullcull.estimate_fragments(rows, frame, skin_depth, margin)
     guess = _last_count.get(key, estimate if estimate else 2 * res * res)
     # bands: as few as the heads and the expected fragments allow (hair spreads unevenly: 20 % spare)
