@@ -30,7 +30,9 @@ from __future__ import annotations
 
 import argparse
 import resource
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -269,6 +271,17 @@ def main():
                   f"{st['passes']} raster pass(es), {cpu_s[(mode, res, eps)]:.2f} CPU s (best of {args.repeat}); "
                   f"aims: build <= 3 s ({'met' if t <= 3 else 'missed'}), "
                   f"<= 128 MB ({'met' if m.nbytes <= 128e6 else 'missed'})")
+            with tempfile.TemporaryDirectory() as tmp:   # the shadow cache's file: worth it if reading beats building
+                f = Path(tmp) / "shadow.exr"
+                t0 = time.perf_counter()
+                maps.save(f, "key")
+                t_save = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                back = shadow.load(f, ctx, "key")
+                t_load = time.perf_counter() - t0
+                same = np.array_equal(back.lights[0].pool, m.pool) and np.array_equal(back.lights[0].index, m.index)
+                print(f"{'':9}  shadow file (cache): save {t_save:.2f} s (x{t_save / t:.2f} build), load {t_load:.2f} s "
+                      f"(x{t_load / t:.3f} build), {f.stat().st_size / 1e6:.0f} MB, {'exact' if same else 'DIFFERENT'}")
         maps.release()
 
 

@@ -104,11 +104,38 @@ def test_save_load_roundtrip(gl, built, tmp_path):
         shadow.load(path, gl, key="other")
 
 
-def test_deep_exr_is_readable_as_deep_data(built, tmp_path):
+def test_deep_samples_layout_loads_the_same_maps(gl, built, tmp_path):
+    *_, maps = built
+    maps.save(tmp_path / "flat.exr", key="k")
+    maps.save(tmp_path / "deep.exr", key="k", samples=True)
+    flat, deep_ = shadow.load(tmp_path / "flat.exr", gl, "k"), shadow.load(tmp_path / "deep.exr", gl, "k")
+    for a, b, c in zip(maps.lights, flat.lights, deep_.lights):
+        assert a.mode == b.mode == c.mode
+        if a.mode == "deep":
+            assert np.array_equal(a.index, b.index) and np.array_equal(a.index, c.index)
+            assert np.array_equal(a.pool, b.pool) and np.array_equal(a.pool, c.pool)
+
+
+def test_a_damaged_flat_map_is_an_input_error(gl, built, tmp_path):
     import OpenEXR
 
     *_, maps = built
     maps.save(tmp_path / "s.exr")
+    f = OpenEXR.File(str(tmp_path / "s.exr"))
+    parts = [p for p in f.parts if not p.name().endswith(".nodes")]   # the node pools lost
+    OpenEXR.File(parts).write(str(tmp_path / "cut.exr"))
+    with pytest.raises(InputError, match="node part"):
+        shadow.load(tmp_path / "cut.exr", gl)
+    (tmp_path / "junk.exr").write_bytes(b"not an exr")
+    with pytest.raises(InputError, match="cannot read"):
+        shadow.load(tmp_path / "junk.exr", gl)
+
+
+def test_deep_exr_is_readable_as_deep_data(built, tmp_path):
+    import OpenEXR
+
+    *_, maps = built
+    maps.save(tmp_path / "s.exr", samples=True)
     part = OpenEXR.File(str(tmp_path / "s.exr")).parts[0]
     assert part.header["type"] == OpenEXR.deepscanline
     m = maps.lights[0]

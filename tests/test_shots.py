@@ -192,6 +192,34 @@ def test_still_shot_interpolates_once_and_reuses_the_cache(tmp_path):
     assert_same_pixels(tmp_path / "a" / "still.0002.exr", tmp_path / "c" / "still.0002.exr")
 
 
+def test_shadow_maps_are_cached_by_what_they_are_made_of_not_the_camera(tmp_path):
+    scene = make_shot(tmp_path / "in", still=True)
+    cache_dir = tmp_path / "cache"
+    shots.frames._caches.clear()
+    res = shots.render_shot(scene, tmp_path / "a" / "still.####.exr", [1, 2], cache=cache_dir, progress=False)
+    assert res.ok
+    maps = list(cache_dir.rglob("*.exr"))
+    c = next(iter(shots.frames._caches.values()))
+    assert len(maps) == 1 and (c.shadow_misses, c.shadow_hits) == (1, 1)   # frame 2: the same maps
+    # another camera reads the maps; its pixels are those of a render that builds them
+    text = scene.read_text()
+    scene.write_text(text.replace("fov = 35.0", "fov = 30.0"))
+    res = shots.render_shot(scene, tmp_path / "b" / "still.####.exr", [1], cache=cache_dir, progress=False)
+    assert res.ok and c.shadow_hits == 2 and len(list(cache_dir.rglob("*.exr"))) == 1
+    shots.render_shot(scene, tmp_path / "c" / "still.####.exr", [1], cache=False, progress=False)
+    assert_same_pixels(tmp_path / "b" / "still.0001.exr", tmp_path / "c" / "still.0001.exr")
+    # another light needs other maps
+    scene.write_text(text.replace("[-0.4, -1.0, -0.3]", "[0.0, -1.0, 0.0]"))
+    shots.render_shot(scene, tmp_path / "d" / "still.####.exr", [1], cache=cache_dir, progress=False)
+    assert len(list(cache_dir.rglob("*.exr"))) == 2 and c.shadow_misses == 2
+    # a damaged entry is built again and replaced
+    for p in cache_dir.rglob("*.exr"):
+        p.write_bytes(b"damaged")
+    res = shots.render_shot(scene, tmp_path / "e" / "still.####.exr", [1], cache=cache_dir, progress=False)
+    assert res.ok and c.shadow_misses == 3
+    assert_same_pixels(tmp_path / "d" / "still.0001.exr", tmp_path / "e" / "still.0001.exr")
+
+
 def test_cache_key_is_the_content_of_the_inputs(tmp_path):
     from hairpass.scene import load
 
@@ -255,6 +283,14 @@ def test_the_cache_folder_is_pruned_least_recently_used_first(tmp_path):
     assert cache_mod.HairCache(tmp_path).get(keys[0]) is not None  # a read makes it the most recent
     c.put(keys[3], h)
     assert sorted(p.stem for p in tmp_path.glob("*/*.npz")) == sorted([keys[0], keys[3]])
+    shadow_entry = c.shadow_path(keys[1])   # shadow maps share the folder and its budget
+    shadow_entry.parent.mkdir(parents=True, exist_ok=True)
+    shadow_entry.write_bytes(b"\0" * size)
+    os.utime(shadow_entry, ns=(10**18, 10**18))   # the least recently used
+    c.stored(shadow_entry)
+    assert shadow_entry.exists() and not c.path(keys[0]).exists() and c.path(keys[3]).exists()
+    c.put(keys[0], h)
+    assert not shadow_entry.exists()
     tiny = cache_mod.HairCache(tmp_path / "tiny", max_bytes=1)  # the entry just written is always kept
     tiny.put(keys[0], h)
     assert tiny.path(keys[0]).exists()

@@ -21,14 +21,16 @@ HAIR_UNIT = 0   # texture unit of the hair texture; shadow maps and shading maps
 
 
 def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=None, scale: int = 1,
-                 settings: RenderSettings | None = None, stats: dict | None = None) -> exr.Image:
+                 settings: RenderSettings | None = None, stats: dict | None = None,
+                 shadow_cache=None) -> exr.Image:
     """Render ``frame`` of ``scene`` (its hair and skin loaded unless given) into an
     :class:`~hairpass.exr.Image`: the layers of :func:`hairpass.render.passes.layer_names`, row 0 at
     the top, and the metadata of the EXR.
 
     ``window`` (x0, y0, w, h pixels of the full frame) and ``scale`` render a crop at ``scale`` x
     ``scale`` the pixels (a supersampled reference); ``settings`` overrides ``[render]``; ``stats``,
-    if given, is filled with timings and tile statistics.
+    if given, is filled with timings and tile statistics; ``shadow_cache``: where the shadow maps are
+    reused from or saved to (a path or a cache folder, see :func:`hairpass.shadow.build`).
     """
     from .. import shadow
     from ..shading import ShadingMaps, shading_from_scene
@@ -54,7 +56,7 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
             objects.append(depth)
             maps = ShadingMaps.from_scene(ctx, scene, shading)
             objects.append(maps)
-            shadows = shadow.build(ctx, scene, hairs, skin, frame)
+            shadows = shadow.build(ctx, scene, hairs, skin, frame, cache=shadow_cache)
             objects.append(shadows)
             default_framebuffer(ctx)   # the shadow stage may leave a released framebuffer bound
             skin_layers = skin_mod.render_skin(ctx, scene, skin, view, depth, shading, maps, shadows,

@@ -13,6 +13,13 @@ The contract the renderer relies on:
   the fraction of the light's energy reaching ``world_pos`` (1 lit, 0 in full shadow).
 * ``ShadowMaps.release()`` frees the GL objects.
 
+A cache is a file path (``cache=path``, ``####`` for the frame) or a content-keyed folder (an object
+with ``shadow_path(key)``, ``used(path)`` and ``stored(path)``: the hair cache of ``hairpass render``,
+:class:`hairpass.shots.cache.HairCache`), where every set of maps is its own file named by its key.
+The key (:func:`maps_key`) covers the lights' shadow keys, the hair, the skin and this package's code
+and shaders, never the camera: a re-render that only moves the camera, or changes shading, reuses the
+maps; any change to what they are made of builds them anew.
+
 Per-light scene keys (``hairpass.scene.SCHEMA["light"]``): ``shadow``, ``shadow_resolution``,
 ``shadow_error``, ``shadow_bias``, ``shadow_filter``, ``shadow_layer_depth``.
 """
@@ -30,7 +37,7 @@ from ..errors import InputError
 from . import deep, depthmap, lightspace, opacity, raster
 from .maps import LightMap, ShadowMaps
 
-__all__ = ["build", "build_light", "ShadowMaps", "LightMap", "load", "light_options", "maps_key"]
+__all__ = ["build", "build_light", "ShadowMaps", "LightMap", "load", "light_options", "maps_key", "code_digest"]
 
 log = logging.getLogger("hairpass.shadow")
 
@@ -115,9 +122,29 @@ def build_light(ctx, light, hairs, skin=None, options: dict | None = None, geom=
     return m
 
 
+_code: str | None = None
+
+
+def code_digest() -> str:
+    """sha256 of the source that builds the maps (this package and ``glsl/shadow_*.glsl``), so that
+    maps built by other code are never reused from a cache."""
+    global _code
+    if _code is None:
+        from .. import glsl
+        from . import storage
+
+        h = hashlib.sha256(f"hairpass-shadow-{storage.FORMAT}".encode())
+        files = sorted(Path(__file__).resolve().parent.glob("*.py")) + sorted(glsl.shader_dir().glob("shadow_*.glsl"))
+        for f in files:
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+        _code = h.hexdigest()
+    return _code
+
+
 def maps_key(scene, hairs, skin) -> str:
-    """A digest of everything the maps depend on (lights' shadow keys, hair, skin): a cache key."""
-    h = hashlib.sha256()
+    """A digest of everything the maps depend on (lights' shadow keys, hair, skin, the code): a cache key."""
+    h = hashlib.sha256(code_digest().encode())
     for i, light in enumerate(scene.lights):
         h.update(repr((light.name, light.type, light.direction.tolist(), light.position.tolist(),
                        light.cone_angle, light.penumbra, light.shadow, light.shadow_resolution,
@@ -133,22 +160,30 @@ def maps_key(scene, hairs, skin) -> str:
 def build(ctx, scene, hairs, skin=None, frame=None, cache=None) -> ShadowMaps:
     """The shadow maps of every light of ``scene`` for this frame's ``hairs`` and ``skin``.
 
-    ``cache``: a path (``####`` is replaced by ``frame``): maps saved there for the same key are loaded
-    instead of built; otherwise the built maps are saved there.
+    ``cache``: a path (``####`` is replaced by ``frame``), or a cache folder (see the module's
+    docstring): maps saved there for the same key are loaded instead of built; otherwise the built maps
+    are saved there. A cache entry that cannot be read is built again and replaced.
     """
-    key = None
-    if cache is not None:
-        from ..files import frame_path, has_pattern
-
-        cache = frame_path(cache, frame if has_pattern(cache) else None)
+    key = path = None
+    if cache is not None and any(light.shadow != "none" for light in scene.lights):
         key = maps_key(scene, hairs, skin)
-        if Path(cache).is_file():
+        if hasattr(cache, "shadow_path"):
+            path = cache.shadow_path(key)
+        else:
+            from ..files import frame_path, has_pattern
+
+            path = frame_path(cache, frame if has_pattern(cache) else None)
+        if Path(path).is_file():
             try:
-                maps = ShadowMaps.load(cache, ctx, key)
-                log.info("shadow maps reused from %s", cache)
+                maps = ShadowMaps.load(path, ctx, key)
+                log.info("shadow maps reused from %s", path)
+                if hasattr(cache, "used"):
+                    cache.used(path)
                 return maps
+            except FileNotFoundError:   # pruned by another process just now
+                pass
             except InputError as e:
-                log.info("shadow cache %s not used: %s", cache, e)
+                log.info("shadow cache %s not used: %s", path, e)
     lights = []
     if any(light.shadow != "none" for light in scene.lights):
         geom = raster.Geometry(ctx, hairs, skin)
@@ -160,8 +195,10 @@ def build(ctx, scene, hairs, skin=None, frame=None, cache=None) -> ShadowMaps:
     else:
         lights = [LightMap(light.name, "none", None) for light in scene.lights]
     maps = ShadowMaps(lights, ctx)
-    if cache is not None:
-        maps.save(cache, key)
+    if path is not None:
+        maps.save(path, key)
+        if hasattr(cache, "stored"):
+            cache.stored(path)
     return maps
 
 

@@ -330,8 +330,9 @@ def _raster(ctx, geom, frame, buffers, y0, y1, depth=None, subset=None, regions:
     import moderngl
 
     res = frame.resolution
-    buffers.heads.clear(chunk=b"\xff\xff\xff\xff")
-    buffers.counter.clear()
+    # only the band's heads: a kept buffer may be larger (a bigger map built before)
+    buffers.heads.clear(size=4 * (y1 - y0) * res, chunk=b"\xff\xff\xff\xff")
+    buffers.counter.clear(size=64 * (REGIONS + 1))
     prog = raster.ribbon_program(ctx, "shadow_deep.frag.glsl", {"HP_SM_REGIONS": REGIONS})
     tiles = -(-res // 64) * (-(-y1 // 64) - y0 // 64)   # the 64 x 64 tiles the band touches
     region = buffers.capacity * 3 // 4 // REGIONS if REGIONS and regions and tiles >= MIN_TILES * REGIONS else 0

@@ -195,10 +195,11 @@ class ShadowMaps:
 
         return visibility(self.light(light), P, is_hair)
 
-    def save(self, path, key: str = ""):
+    def save(self, path, key: str = "", samples: bool = False):
+        """Write the maps to an EXR (see storage.py); ``samples``: deep maps as deep samples of V(z)."""
         from .storage import save
 
-        save(path, self, key)
+        save(path, self, key, samples)
 
     @staticmethod
     def load(path, ctx=None, key: str | None = None) -> "ShadowMaps":

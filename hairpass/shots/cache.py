@@ -10,6 +10,9 @@ the key: they do not change the hairs.
 
 Entries are uncompressed ``.npz`` files (one per key, written atomically), and each process also keeps
 the last entry in memory, so a farm worker on a still shot interpolates once and reads nothing after.
+The same folder holds the frames' shadow maps (``.exr``, :mod:`hairpass.shadow`), keyed by the content
+they are made of (lights, hair, skin, the shadow code; not the camera), so that a re-render that only
+moves the camera or changes the shading reads its maps instead of building them.
 The folder is kept under a size budget (``MAX_BYTES``, ``--cache-size``): after each new entry the
 least recently used ones (by modification time, which a read refreshes) are deleted until the rest
 fit; the entry just written is never one of them. Farm workers pruning at once only race to delete
@@ -122,8 +125,10 @@ def key(scene, frame) -> str:
 class HairCache:
     """Hairs by key, on disk under ``folder`` (None: memory only) and the last one in memory.
 
-    ``max_bytes``: the folder's size budget (None: none). ``hits``/``misses`` count what happened in
-    this process; ``pruned`` the entries it deleted.
+    ``max_bytes``: the folder's size budget (None: none). ``hits``/``misses`` (hairs) and
+    ``shadow_hits``/``shadow_misses`` (shadow maps) count what happened in this process; ``pruned`` the
+    entries it deleted. The folder also serves ``hairpass.shadow.build(cache=...)``: see
+    :meth:`shadow_path`.
     """
 
     def __init__(self, folder=None, max_bytes: int | None = MAX_BYTES):
@@ -133,9 +138,28 @@ class HairCache:
         self._last: tuple[str, Hairs] | None = None
         self.hits = 0
         self.misses = 0
+        self.shadow_hits = 0
+        self.shadow_misses = 0
 
     def path(self, k: str) -> Path:
         return self.folder / k[:2] / f"{k}.npz"
+
+    # the shadow stage's cache protocol (hairpass.shadow.build(cache=...)): maps by their key
+    def shadow_path(self, k: str) -> Path:
+        return self.folder / k[:2] / f"{k}.exr"
+
+    def used(self, path: Path):
+        """A shadow entry was read: the last to be pruned."""
+        self.shadow_hits += 1
+        try:
+            os.utime(path)
+        except FileNotFoundError:
+            pass
+
+    def stored(self, path: Path):
+        """A shadow entry was written: keep the folder within its budget."""
+        self.shadow_misses += 1
+        self.prune(keep=Path(path))
 
     def get(self, k: str) -> Hairs | None:
         if self._last is not None and self._last[0] == k:
@@ -171,7 +195,7 @@ class HairCache:
         if self.folder is None or self.max_bytes is None:
             return 0
         entries = []
-        for p in self.folder.glob("*/*.npz"):
+        for p in (q for pattern in ("*/*.npz", "*/*.exr") for q in self.folder.glob(pattern)):
             try:
                 st = p.stat()
             except FileNotFoundError:
@@ -192,7 +216,7 @@ class HairCache:
                 pass
             total -= size
         if freed:
-            log.info("hair cache: pruned %.0f MiB to stay within %.1f GiB", freed / 2**20, self.max_bytes / 2**30)
+            log.info("cache: pruned %.0f MiB to stay within %.1f GiB", freed / 2**20, self.max_bytes / 2**30)
         return freed
 
     def hairs(self, scene, frame, load) -> tuple[Hairs, bool]:

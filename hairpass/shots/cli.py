@@ -21,8 +21,8 @@ def add_arguments(p: argparse.ArgumentParser):
                    help="serve the local farm's Dask dashboard on port 8787 (needs bokeh) and print its address")
     cache = p.add_mutually_exclusive_group()
     cache.add_argument("--cache", metavar="DIR",
-                       help="interpolated-hair cache folder (default $XDG_CACHE_HOME/hairpass/hairs)")
-    cache.add_argument("--no-cache", action="store_true", help="interpolate every frame, store nothing")
+                       help="cache folder of interpolated hair and shadow maps (default $XDG_CACHE_HOME/hairpass/hairs)")
+    cache.add_argument("--no-cache", action="store_true", help="interpolate every frame and build every shadow map, store nothing")
     p.add_argument("--cache-size", type=float, default=10.0, metavar="GB",
                    help="the cache folder's budget: least recently used hairs are deleted past it (default 10; 0: no limit)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,

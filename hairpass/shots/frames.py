@@ -136,7 +136,8 @@ def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder:
     """Render one frame to ``out_path`` in this process, with its one shared EGL context.
 
     ``cache_folder``: the hair cache's folder, ":memory:" for this process's memory only, None for no
-    cache; ``cache_max_bytes``: its size budget (None: none).
+    cache; ``cache_max_bytes``: its size budget (None: none). A folder also keeps the frame's shadow
+    maps, keyed by what they are made of (not the camera).
     Never raises for a bad frame: the result says what went wrong.
     """
     from .. import gl, render
@@ -150,10 +151,12 @@ def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder:
         code = code_digest()
         scene = _scene(scene_path)
         ctx = gl.shared_context()
-        hairs = None
+        hairs = shadows = None
         if cache_folder is not None:
-            hairs, cached = _cache(cache_folder, cache_max_bytes).hairs(scene, frame, render.load_hairs)
-        render.write_frame(scene, frame, out_path, ctx=ctx, hairs=hairs)
+            cache = _cache(cache_folder, cache_max_bytes)
+            hairs, cached = cache.hairs(scene, frame, render.load_hairs)
+            shadows = cache if cache.folder is not None else None   # the maps too, on disk
+        render.write_frame(scene, frame, out_path, ctx=ctx, hairs=hairs, shadow_cache=shadows)
     except HairpassError as e:
         return FrameResult(frame, out_path, False, time.perf_counter() - t0, str(e), cached, worker,
                            gl.renderer(ctx) if ctx else "", code=code)
