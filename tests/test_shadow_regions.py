@@ -85,3 +85,15 @@ def test_small_maps_use_one_counter(gl, geometry, monkeypatch):
     build(gl, geometry, "distant", 256)   # 16 tiles < MIN_TILES x REGIONS
     c = counters(gl)
     assert calls == [True] and c[0] > 0 and not c[1:].any()   # every slot from the one counter
+
+
+def test_a_map_after_a_bigger_one_is_the_same_as_a_fresh_one(gl, geometry):
+    """The work buffers kept from a bigger map's build are larger than a smaller map needs; only the part
+    it uses is cleared (heads, counters), and what lies past it must not reach the map."""
+    deep.release_buffers(gl)
+    fresh = build(gl, geometry, "distant", 256)
+    big = build(gl, geometry, "spot", 512)   # fills larger kept buffers with other lists
+    assert big.stats["fragments"] > fresh.stats["fragments"]
+    again = build(gl, geometry, "distant", 256)
+    assert np.array_equal(again.index, fresh.index) and np.array_equal(again.pool, fresh.pool)
+    assert again.stats["fragments"] == fresh.stats["fragments"]

@@ -24,7 +24,7 @@ def add_arguments(p: argparse.ArgumentParser):
                        help="cache folder of interpolated hair and shadow maps (default $XDG_CACHE_HOME/hairpass/hairs)")
     cache.add_argument("--no-cache", action="store_true", help="interpolate every frame and build every shadow map, store nothing")
     p.add_argument("--cache-size", type=float, default=10.0, metavar="GB",
-                   help="the cache folder's budget: least recently used hairs are deleted past it (default 10; 0: no limit)")
+                   help="the cache folder's budget: the least recently used entries (hair, shadow maps) are deleted past it (default 10; 0: no limit)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: when stderr is a terminal)")
 
