@@ -5,7 +5,11 @@ camera, the lights, the skin as a holdout (``Matte 1``), the hair as ``Procedura
 ["gerrycurl" "controlHairs.xml --no-guard"]`` with the control hairs' bound, and the guard hairs inline
 (they bypass the interpolation, thesis §3.2). ``--cache`` instead writes each frame's hair once with
 gerrycurl's writer to ``<output stem>.hair.####.rib`` and reads it with ``ReadArchive`` (thesis §5.3:
-hair that does not move); a scene with ``[hair] rib`` reads that archive directly.
+hair that does not move); a scene with ``[hair] rib`` reads that archive directly. Each ``[hair] curves``
+file (hair from other tools) is read with ``ReadArchive`` too: a ``.rib`` file as it is, a HAIR or USD
+file converted once to ``<output stem>.curves<i>[.####].rib`` (once for a still file, per frame for a
+``####`` pattern). ``[hair] opacity`` scales those curves' ``Os`` as the renderer scales their opacity
+(a RIB file is then converted as well, so that its ``Os`` carry the scale).
 
 The hair shader ``hairpass_hair`` is expected to output the pass variables named in the
 ``DisplayChannel`` lines (RenderMan AOVs); the skin's ``hairpass_skin`` likewise.
@@ -32,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser):
     p.add_argument("-o", "--output", required=True, help="scene.rib (all frames in one file)")
     p.add_argument("--frames", help="frames, e.g. 1-24; each becomes a FrameBegin block")
     p.add_argument("--cache", action="store_true", help="write the hair to RIB archives and ReadArchive them")
-    p.add_argument("--binary", action="store_true", help="cache archives in RIB's binary encoding")
+    p.add_argument("--binary", action="store_true", help="the archives it writes (--cache, converted [hair] curves) in RIB's binary encoding")
     p.add_argument("--image", default=None, help="image name the Display lines use (default: the rib's stem)")
 
 
@@ -99,7 +103,8 @@ def _rel(path: Path, base: Path) -> str:
         return str(path)
 
 
-def frame_rib(scene, frame: int | None, out: Path, image: str, cache: bool = False, binary: bool = False) -> str:
+def frame_rib(scene, frame: int | None, out: Path, image: str, cache: bool = False, binary: bool = False,
+              written: dict | None = None) -> str:
     from . import controlfile, rib
 
     base = out.parent
@@ -148,14 +153,51 @@ def frame_rib(scene, frame: int | None, out: Path, image: str, cache: bool = Fal
                     f"[{_f([b[0, 0], b[1, 0], b[0, 1], b[1, 1], b[0, 2], b[1, 2]])}]\n")
         if ch.guard is not None and len(ch.guard):
             s.write(rib.to_bytes(ch.guard).decode("ascii"))
+    for archive in curves_archives(scene, frame, out, binary, written):
+        s.write(f'ReadArchive "{_rel(archive, base)}"\n')
     s.write("AttributeEnd\nWorldEnd\nFrameEnd\n")
     return s.getvalue()
+
+
+def curves_archives(scene, frame, out: Path, binary: bool = False, written: dict | None = None) -> list[Path]:
+    """The RIB archive of each ``[hair] curves`` file for ``frame`` (see the module's docstring), written
+    where it must be converted; ``written`` (path -> archive) keeps a still file's archive across frames."""
+    from dataclasses import replace
+
+    from . import curves, rib
+
+    written = {} if written is None else written
+    hair = scene.hair
+    scale = np.asarray(hair.get("opacity", [1.0, 1.0]), np.float32).reshape(-1)
+    scale = np.repeat(scale, 2) if scale.size == 1 else scale
+    tag = "" if frame is None else f".{frame:04d}"
+    archives = []
+    for i, pattern in enumerate(hair.get("curves") or []):
+        animated = has_pattern(pattern)
+        src = Path(frame_path(pattern, frame) if animated else pattern)
+        if src in written:
+            archives.append(written[src])
+            continue
+        if src.suffix.lower() == ".rib" and np.all(scale == 1.0):
+            if not src.is_file():
+                raise InputError("no such hair curves file", src)
+            archive = src
+        else:
+            hairs = curves.load(src)
+            if not np.all(scale == 1.0):
+                hairs = replace(hairs, opacity=np.clip(hairs.opacity * scale[None, :], 0.0, 1.0).astype(np.float32))
+            archive = out.parent / f"{out.stem}.curves{i}{tag if animated else ''}.rib"
+            rib.write(archive, hairs, binary=binary)
+        written[src] = archive
+        archives.append(archive)
+    return archives
 
 
 def write(scene, out, frames=(None,), cache=False, binary=False, image=None) -> None:
     out = Path(out)
     image = image or out.stem
-    body = "".join(frame_rib(scene, f, out, image, cache, binary) for f in frames)
+    written: dict = {}   # still [hair] curves files: converted once for every frame
+    body = "".join(frame_rib(scene, f, out, image, cache, binary, written) for f in frames)
     head = f"##RenderMan RIB\n# hairpass rib {scene.path}\nversion 3.04\n"
     with atomic_path(out) as tmp:
         tmp.write_text(head + body)
@@ -165,8 +207,8 @@ def run(args) -> int:
     from . import scene as scene_mod
 
     scene = scene_mod.load(args.scene)
-    if not scene.hair["control"] and not scene.hair["rib"]:
-        raise InputError("[hair] has neither control nor rib: nothing to write", args.scene)
+    if not scene.hair["control"] and not scene.hair["rib"] and not scene.hair.get("curves"):
+        raise InputError("[hair] has no control, rib or curves: nothing to write", args.scene)
     frames = parse_frames(args.frames) if args.frames else [None]
     write(scene, args.output, frames, args.cache, args.binary, args.image)
     log.info("wrote %s (%d frame%s)", args.output, len(frames), "s" * (len(frames) > 1))

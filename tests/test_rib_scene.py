@@ -60,3 +60,43 @@ def test_camera_transform_maps_look_at_to_plus_z():
     p = np.array([0.0, 0.0, 0.0, 1.0]) @ M     # RIB: row vectors
     p = p[:3] * np.array([1, 1, -1])           # then Scale 1 1 -1
     assert np.allclose(p[:2], 0, atol=1e-6) and np.isclose(p[2], np.linalg.norm([1, 2, 5]))
+
+
+def test_hair_curves_files_are_read_archives(tmp_path):
+    """[hair] curves: a .rib file read as it is, a HAIR file converted once (a still) and read back as
+    the renderer reads it; with [hair] opacity both carry the scaled Os; curves alone are a scene."""
+    from hairpass import curves, hairfile
+    from hairpass.render import load_hairs
+    from hairpass.scene import load
+
+    rng = np.random.default_rng(3)
+    a = Hairs.from_arrays(rng.normal(size=(5, 4, 3)), width=[0.02, 0.01], opacity=[0.9, 0.5])
+    b = Hairs.from_arrays(rng.normal(size=(7, 4, 3)), width=[0.01, 0.005])
+    rib.write(tmp_path / "a.rib", a)
+    hairfile.write(tmp_path / "b.hair", b, segments=3)
+    _scene(tmp_path, 'curves = ["a.rib", "b.hair"]\n')
+    (tmp_path / "ch.0002.xml").write_bytes((tmp_path / "ch.0001.xml").read_bytes())
+    code, _, err = run_cli("rib", tmp_path / "scene.toml", "-o", tmp_path / "s.rib", "--frames", "1-2")
+    assert code == 0, err
+    text = (tmp_path / "s.rib").read_text()
+    assert text.count('ReadArchive "a.rib"') == 2 and text.count('ReadArchive "s.curves1.rib"') == 2
+    back = rib.read_curves(tmp_path / "s.curves1.rib")
+    np.testing.assert_allclose(back.P, curves.load(tmp_path / "b.hair").P, atol=1e-6)
+    np.testing.assert_allclose(back.width, curves.load(tmp_path / "b.hair").width, atol=1e-7)
+    # opacity scaled as the renderer scales it: both files converted
+    _scene(tmp_path, 'curves = ["a.rib", "b.hair"]\nopacity = 0.5\n')
+    code, _, err = run_cli("rib", tmp_path / "scene.toml", "-o", tmp_path / "o.rib", "--frames", "1")
+    assert code == 0, err
+    text = (tmp_path / "o.rib").read_text()
+    assert 'ReadArchive "o.curves0.rib"' in text and 'ReadArchive "o.curves1.rib"' in text
+    rendered = load_hairs(load(tmp_path / "scene.toml"), 1)
+    written = Hairs.concat([rib.read_curves(tmp_path / f"o.curves{i}.rib") for i in (0, 1)])
+    np.testing.assert_allclose(written.opacity, rendered.opacity[-len(written):], atol=1e-6)
+    # curves alone make a scene; a missing file is named
+    (tmp_path / "solo.toml").write_text('[camera]\nposition = [0.0, 0.5, 4.0]\n[hair]\ncurves = ["b.hair"]\n')
+    code, _, err = run_cli("rib", tmp_path / "solo.toml", "-o", tmp_path / "solo.rib")
+    assert code == 0, err
+    assert 'ReadArchive "solo.curves0.rib"' in (tmp_path / "solo.rib").read_text()
+    (tmp_path / "gone.toml").write_text('[camera]\nposition = [0.0, 0.5, 4.0]\n[hair]\ncurves = ["gone.rib"]\n')
+    code, _, err = run_cli("rib", tmp_path / "gone.toml", "-o", tmp_path / "gone.rib")
+    assert code == 1 and "gone.rib" in err
