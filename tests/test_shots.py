@@ -201,6 +201,7 @@ def test_shadow_maps_are_cached_by_what_they_are_made_of_not_the_camera(tmp_path
     maps = list(cache_dir.rglob("*.exr"))
     c = next(iter(shots.frames._caches.values()))
     assert len(maps) == 1 and (c.shadow_misses, c.shadow_hits) == (1, 1)   # frame 2: the same maps
+    assert [r.shadows_cached for r in res.results] == [False, True]
     # another camera reads the maps; its pixels are those of a render that builds them
     text = scene.read_text()
     scene.write_text(text.replace("fov = 35.0", "fov = 30.0"))

@@ -116,13 +116,14 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
 
     def on_done(job, r: FrameResult):
         done[job[1]] = r
-        bar.set_postfix_str(f"frame {r.frame} {r.seconds:.2f}s{' (cached hair)' if r.cached else ''}", refresh=False)
+        reused = ", ".join(k for k, v in (("hair", r.cached), ("shadow maps", r.shadows_cached)) if v)
+        bar.set_postfix_str(f"frame {r.frame} {r.seconds:.2f}s{f' (cached {reused})' if reused else ''}", refresh=False)
         bar.update(1)
         if not r.ok:
             bar.write(f"hairpass: frame {r.frame} failed: {r.message}", file=sys.stderr)
         else:
             log.info("frame %s: %.2fs on %s (%s)%s", r.frame, r.seconds, r.worker, r.renderer,
-                     ", cached hair" if r.cached else "")
+                     f", cached {reused}" if reused else "")
 
     try:
         if workers or scheduler:

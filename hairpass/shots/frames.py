@@ -30,7 +30,8 @@ class FrameResult:
     seconds: wall time of the frame in the process that rendered it; message: why it failed;
     cached: its hairs came from the hair cache; worker: ``host:pid`` of the process; renderer: GL_RENDERER;
     context: an id of the GL context it used (one per process: the same for all of a worker's frames);
-    code: :func:`code_digest` of the sources where and when it was rendered.
+    code: :func:`code_digest` of the sources where and when it was rendered; shadows_cached: its shadow
+    maps were read from the cache, not built.
     """
 
     frame: int | None
@@ -43,6 +44,7 @@ class FrameResult:
     renderer: str = ""
     context: int = 0
     code: str = ""
+    shadows_cached: bool = False
 
 
 def code_files() -> dict[str, str]:
@@ -156,7 +158,9 @@ def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder:
             cache = _cache(cache_folder, cache_max_bytes)
             hairs, cached = cache.hairs(scene, frame, render.load_hairs)
             shadows = cache if cache.folder is not None else None   # the maps too, on disk
+        hits = shadows.shadow_hits if shadows is not None else 0
         render.write_frame(scene, frame, out_path, ctx=ctx, hairs=hairs, shadow_cache=shadows)
+        shadows_cached = shadows is not None and shadows.shadow_hits > hits
     except HairpassError as e:
         return FrameResult(frame, out_path, False, time.perf_counter() - t0, str(e), cached, worker,
                            gl.renderer(ctx) if ctx else "", code=code)
@@ -167,4 +171,4 @@ def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder:
         return FrameResult(frame, out_path, False, time.perf_counter() - t0, msg, cached, worker,
                            gl.renderer(ctx) if ctx else "", code=code)
     return FrameResult(frame, out_path, True, time.perf_counter() - t0, "", cached, worker, gl.renderer(ctx),
-                       id(ctx), code)
+                       id(ctx), code, shadows_cached)
