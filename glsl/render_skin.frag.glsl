@@ -3,12 +3,21 @@
 // texture by UV) and unshadowed by the hair, into `skin`; and for HP_SKIN_GROUP lights from
 // hp_light_first, the skin lit by that light alone (`skin_<light>`, RGB) with the hair's shadow on it
 // (`skin_shadow_<light>`, 1 in shadow) in the same attachment's alpha.
+// Each covered sample gets colour x 1 and alpha 1 (the shadow in a light's alpha): rendered
+// multisampled (skin_samples > 1), the resolve's box average is the coverage in `skin` alpha and
+// the colours premultiplied by it. HP_SKIN_CENTROID (the multisampled pass): the inputs are
+// interpolated inside the covered samples, not extrapolated to a centre off the triangle.
+#ifdef HP_SKIN_CENTROID
+#define HP_SKIN_IN centroid in
+#else
+#define HP_SKIN_IN in
+#endif
 #include "skin_shading.glsl"
 #include "shadow_lookup.glsl"
 
-in vec3 s_position;
-in vec3 s_normal;
-in vec2 s_uv;
+HP_SKIN_IN vec3 s_position;
+HP_SKIN_IN vec3 s_normal;
+HP_SKIN_IN vec2 s_uv;
 
 uniform vec3 hp_eye;
 uniform int hp_light_first;

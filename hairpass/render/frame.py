@@ -60,7 +60,7 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
             objects.append(shadows)
             default_framebuffer(ctx)   # the shadow stage may leave a released framebuffer bound
             skin_layers = skin_mod.render_skin(ctx, scene, skin, view, depth, shading, maps, shadows,
-                                               HAIR_UNIT + 1)
+                                               HAIR_UNIT + 1, samples=settings.skin_samples)
             if scene.skin is not None and not skin_layers:
                 skin_layers = {"skin": np.zeros((H, W, 4), np.float32)}
                 for l in scene.lights:

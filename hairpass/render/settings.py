@@ -11,6 +11,7 @@
 | ``batch`` | int | 16 | fragments one resolve pass sorts per pixel (rounded up to a multiple of 8); deeper lists take more passes (never dropped) |
 | ``min_transmittance`` | float | 0.001 | the resolve stops blending a pixel once less light than this gets through its nearer hair (what it skips adds less than this to any pass); 0: blend every fragment |
 | ``depth_bias`` | float | 0.5 | hair depth moved toward the eye by this many hair widths before the skin holdout test (the front of the hair's cylinder: roots on the skin are not hidden by it) |
+| ``skin_samples`` | int | 4 | samples per pixel of the skin's layers (MSAA: the edge's alpha is the skin's coverage, its colours premultiplied by it): 1, 2, 4, 8, 16 or 32, clamped (logged once) to the driver's most; 1: one sample per pixel, as before. The holdout depth the hair is tested against stays one sample per pixel |
 | ``layers`` | list | ["tangent", "position", "normal", "v"] | extra layers written beside the contract's passes |
 | ``compression`` | str | "zip" | EXR compression, lossless: zip, zips, piz, rle, zstd, none (zstd: fastest to read back into ``hairpass comp``, but only OpenEXR ≥ 3.4 reads it) |
 """
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 from ..errors import InputError
 
 EXTRA_LAYERS = ("tangent", "position", "normal", "v")
+SKIN_SAMPLES = (1, 2, 4, 8, 16, 32)   # GL sample counts are powers of two
 
 SCHEMA: dict[str, tuple] = {
     "min_width": ("float", 1.0, "thinnest ribbon drawn, pixels (opacity lowered by the same factor)"),
@@ -33,6 +35,7 @@ SCHEMA: dict[str, tuple] = {
     "batch": ("int", 16, "fragments sorted per resolve pass per pixel, rounded up to a multiple of 8 (deeper lists: more passes)"),
     "min_transmittance": ("float", 1e-3, "stop blending a pixel below this transmittance (0: never)"),
     "depth_bias": ("float", 0.5, "hair depth moved toward the eye by this many widths for the skin holdout"),
+    "skin_samples": ("int", 4, "samples per pixel of the skin's layers (MSAA): 1, 2, 4, 8, 16, 32; clamped to the driver's most"),
     "layers": ("strlist", list(EXTRA_LAYERS), "extra layers: tangent, position, normal, v"),
     "compression": ("str", "zip", "EXR compression (lossless): zip, zips, piz, rle, zstd, none"),
 }
@@ -49,6 +52,7 @@ class RenderSettings:
     batch: int = 16
     min_transmittance: float = 1e-3
     depth_bias: float = 0.5
+    skin_samples: int = 4
     layers: tuple = EXTRA_LAYERS
     compression: str = "zip"
 
@@ -76,6 +80,8 @@ class RenderSettings:
         need(1 <= t["batch"] <= 64, "batch", "must be between 1 and 64")
         need(0 <= t["min_transmittance"] < 1, "min_transmittance", "must be in [0, 1)")
         need(t["depth_bias"] >= 0, "depth_bias", "must be >= 0")
+        need(type(t["skin_samples"]) is int and t["skin_samples"] in SKIN_SAMPLES, "skin_samples",
+             "must be 1 (one sample per pixel), 2, 4, 8, 16 or 32 (more than the driver offers is clamped to it)")
         bad = [x for x in t["layers"] if x not in EXTRA_LAYERS]
         need(not bad, "layers", f"unknown layer(s) {bad}; choose from {list(EXTRA_LAYERS)}")
         from ..exr import LOSSLESS

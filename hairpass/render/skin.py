@@ -1,7 +1,20 @@
 """The skin pass: the posed mesh into the depth buffer that holds the hair out, and into the
-``skin``, ``skin_<light>`` and ``skin_shadow_<light>`` layers (``glsl/render_skin.*.glsl``)."""
+``skin``, ``skin_<light>`` and ``skin_shadow_<light>`` layers (``glsl/render_skin.*.glsl``).
+
+At one sample a pixel (``[render] skin_samples = 1``) the layers and the holdout depth are one pass.
+With n > 1 that pass stays as it is (the depth the hair is held out against, the shading at every
+pixel centre) and a second, multisampled pass (n samples, centroid interpolation, drawn in bands of
+rows within ``MSAA_BUDGET``) gives the skin's coverage of each pixel, resolved by the driver's box
+average. Where the one-sample pass covers the pixel centre, the layers are its colours times that
+coverage: every pixel covered before keeps its shading (the interior is unchanged; an edge is
+premultiplied by its coverage). Where it does not, they are the multisampled pass's own resolve
+(premultiplied; the shadow divided back by the coverage). ``skin_shadow_<light>`` is never
+premultiplied: the comp masks the premultiplied ``skin_<light>`` with it as it is.
+"""
 
 from __future__ import annotations
+
+import logging
 
 import moderngl
 import numpy as np
@@ -10,7 +23,12 @@ from .. import glsl
 from ..model import Mesh
 from .gpu import default_framebuffer, set_shading, set_uniform
 
+log = logging.getLogger("hairpass.render")
+
 GROUP = 7   # lights per pass: attachment 0 is `skin`, 1..7 one light each (8 colour attachments)
+MSAA_BUDGET = 256 << 20   # bytes of multisampled colour + depth; a larger frame is drawn in bands of rows
+ATTRIBUTES = (("in_position", 3), ("in_normal", 3), ("in_uv", 2))
+_CLAMPED: set = set()   # (asked, most) pairs already logged
 
 
 def corners(mesh: Mesh) -> np.ndarray:
@@ -19,9 +37,37 @@ def corners(mesh: Mesh) -> np.ndarray:
     return np.concatenate([mesh.P[tri], mesh.N[tri], mesh.uv.reshape(-1, 2)], axis=1).astype(np.float32)
 
 
-def render_skin(ctx, scene, mesh: Mesh | None, view, depth, shading, maps, shadows, first_unit: int) -> dict:
+def usable_samples(ctx, asked: int) -> int:
+    """``asked`` samples, or the driver's most (a power of two, logged once) if it offers fewer."""
+    most = int(ctx.info.get("GL_MAX_SAMPLES", 1) or 1)
+    if asked <= most:
+        return asked
+    got = 1 << (most.bit_length() - 1)
+    if (asked, most) not in _CLAMPED:
+        _CLAMPED.add((asked, most))
+        log.warning("[render] skin_samples = %d: the GL driver offers at most %d; using %d", asked, most, got)
+    return got
+
+
+def band_rows(W: int, H: int, samples: int, attachments: int, budget: int | None = None) -> int:
+    """Rows of one multisampled band: RGBA32F x ``attachments`` + a 32-bit depth, x ``samples``,
+    within ``budget`` bytes (default ``MSAA_BUDGET``)."""
+    per_row = W * samples * (16 * attachments + 4)
+    return max(1, min(H, (MSAA_BUDGET if budget is None else budget) // per_row))
+
+
+def _vao(ctx, prog, vbo):
+    """The corners' vertex array, skipping the attributes the linked program dropped."""
+    fmt = " ".join(f"{n}f" if name in prog else f"{4 * n}x" for name, n in ATTRIBUTES)
+    return ctx.vertex_array(prog, [(vbo, fmt, *[name for name, _ in ATTRIBUTES if name in prog])])
+
+
+
+def render_skin(ctx, scene, mesh: Mesh | None, view, depth, shading, maps, shadows, first_unit: int,
+                samples: int | None = None) -> dict:
     """Render the skin; fill ``depth`` (the holdout) and return its layers, GL orientation:
-    ``skin`` (H, W, 4), ``skin_<light>`` (H, W, 3), ``skin_shadow_<light>`` (H, W, 1)."""
+    ``skin`` (H, W, 4), ``skin_<light>`` (H, W, 3), ``skin_shadow_<light>`` (H, W, 1).
+    ``samples``: per pixel of the layers (default the scene's ``[render] skin_samples``)."""
     W, H = view.resolution
     if mesh is None or len(mesh.triangles) == 0:
         fbo = ctx.framebuffer(depth_attachment=depth)
@@ -29,37 +75,110 @@ def render_skin(ctx, scene, mesh: Mesh | None, view, depth, shading, maps, shado
         default_framebuffer(ctx)
         fbo.release()
         return {}
+    if samples is None:
+        from .settings import RenderSettings
+
+        samples = RenderSettings.from_scene(scene).skin_samples
+    samples = usable_samples(ctx, samples)
     lights = scene.lights
     group = max(1, min(GROUP, len(lights)))
-    prog = glsl.program(ctx, vertex="render_skin.vert.glsl", fragment="render_skin.frag.glsl",
-                        defines={"HP_SKIN_GROUP": group})
     vbo = ctx.buffer(corners(mesh).tobytes())
-    vao = ctx.vertex_array(prog, [(vbo, "3f 3f 2f", *[n for n in ("in_position", "in_normal", "in_uv")
-                                                        if n in prog])])
-    targets = [ctx.texture((W, H), 4, dtype="f4") for _ in range(1 + group)]
-    fbo = ctx.framebuffer(color_attachments=targets, depth_attachment=depth)
-    set_uniform(prog, "hp_view_proj", view.view_proj)
-    set_uniform(prog, "hp_eye", tuple(float(x) for x in view.eye))
-    shadows.bind(prog, set_shading(prog, scene, shading, maps, first_unit))
-    out = {}
+    objects = [vbo]
+    out = {"skin": np.zeros((H, W, 4), np.float32)}
+    for light in lights:
+        out[f"skin_{light.name}"] = np.zeros((H, W, 3), np.float32)
+        out[f"skin_shadow_{light.name}"] = np.zeros((H, W, 1), np.float32)
     ctx.enable(moderngl.DEPTH_TEST)
     ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
     try:
-        for first in range(0, max(1, len(lights)), group):
-            set_uniform(prog, "hp_light_first", first)
-            fbo.use()
-            fbo.viewport = (0, 0, W, H)
-            fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-            vao.render(moderngl.TRIANGLES)
-            read = lambda t: np.frombuffer(t.read(), np.float32).reshape(H, W, 4)
-            if first == 0:
-                out["skin"] = read(targets[0]).copy()
-            for g, light in enumerate(lights[first:first + group]):
-                a = read(targets[1 + g])
-                out[f"skin_{light.name}"] = a[..., :3].copy()
-                out[f"skin_shadow_{light.name}"] = a[..., 3:4].copy()
+        prog, vao = _program(ctx, scene, view, shading, maps, shadows, first_unit, vbo, group, objects)
+        targets = [ctx.texture((W, H), 4, dtype="f4") for _ in range(1 + group)]
+        fbo = ctx.framebuffer(color_attachments=targets, depth_attachment=depth)
+        objects += [fbo, *targets]
+        _draw(ctx, prog, vao, lights, group, fbo, fbo, targets, W, H, 0, H, _put(out))
+        if samples > 1:
+            prog, vao = _program(ctx, scene, view, shading, maps, shadows, first_unit, vbo, group, objects,
+                                 centroid=True)
+            rows = band_rows(W, H, samples, 1 + group)
+            ms = [ctx.renderbuffer((W, rows), 4, samples=samples, dtype="f4") for _ in range(1 + group)]
+            ms_depth = ctx.depth_renderbuffer((W, rows), samples=samples)
+            ms_fbo = ctx.framebuffer(color_attachments=ms, depth_attachment=ms_depth)
+            resolved = [ctx.texture((W, rows), 4, dtype="f4") for _ in range(1 + group)]
+            resolve_fbo = ctx.framebuffer(color_attachments=resolved)
+            objects += [ms_fbo, resolve_fbo, *ms, ms_depth, *resolved]
+            merge = _merge(out)
+            for y0 in range(0, H, rows):
+                _draw(ctx, prog, vao, lights, group, ms_fbo, resolve_fbo, resolved, W, H, y0,
+                      min(rows, H - y0), merge)
     finally:
         default_framebuffer(ctx)
-        for obj in (fbo, vao, vbo, prog, *targets):
+        for obj in reversed(objects):
             obj.release()
     return out
+
+
+def _program(ctx, scene, view, shading, maps, shadows, first_unit, vbo, group, objects, centroid=False):
+    """The skin program (its uniforms, lights, maps and shadow maps set) and its vertex array."""
+    defines = {"HP_SKIN_GROUP": group, **({"HP_SKIN_CENTROID": 1} if centroid else {})}
+    prog = glsl.program(ctx, vertex="render_skin.vert.glsl", fragment="render_skin.frag.glsl", defines=defines)
+    objects.append(prog)
+    vao = _vao(ctx, prog, vbo)
+    objects.append(vao)
+    set_uniform(prog, "hp_view_proj", view.view_proj)
+    set_uniform(prog, "hp_eye", tuple(float(x) for x in view.eye))
+    shadows.bind(prog, set_shading(prog, scene, shading, maps, first_unit))
+    return prog, vao
+
+
+def _draw(ctx, prog, vao, lights, group, fbo, resolved, targets, W, H, y0, rows, sink) -> None:
+    """Rows ``y0 .. y0 + rows`` of every light group: drawn into ``fbo`` (its row 0 at window row
+    ``y0``), resolved into ``resolved`` (``targets``) unless that is ``fbo`` itself, and handed to
+    ``sink(rows, light name or None for the skin attachment, (rows, W, 4) array)``."""
+    h = targets[0].size[1]
+    for first in range(0, max(1, len(lights)), group):
+        set_uniform(prog, "hp_light_first", first)
+        fbo.use()
+        fbo.viewport = (0, -y0, W, H)
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        vao.render(moderngl.TRIANGLES)
+        if resolved is not fbo:
+            ctx.copy_framebuffer(resolved, fbo)
+        band = slice(y0, y0 + rows)
+        read = lambda t: np.frombuffer(t.read(), np.float32).reshape(h, t.size[0], 4)[:rows]
+        if first == 0:
+            sink(band, None, read(targets[0]))
+        for g, light in enumerate(lights[first:first + group]):
+            sink(band, light.name, read(targets[1 + g]))
+
+
+def _put(out):
+    """The one-sample pass's sink: its rows straight into the layers."""
+    def put(band, light, a):
+        if light is None:
+            out["skin"][band] = a
+        else:
+            out[f"skin_{light}"][band] = a[..., :3]
+            out[f"skin_shadow_{light}"][band] = a[..., 3:4]
+    return put
+
+
+def _merge(out):
+    """The multisampled pass's sink: its resolved coverage over the one-sample layers in ``out``
+    (the ``skin`` attachment, light None, comes first in each band)."""
+    state = {}
+
+    def merge(band, light, a):
+        if light is None:
+            one = out["skin"][band]
+            centre = one[..., 3:4] > 0      # the one-sample pass covers the pixel centre
+            cover = a[..., 3:4]             # the resolved coverage
+            state.update(centre=centre, cover=cover)
+            out["skin"][band] = np.where(centre, np.concatenate([one[..., :3] * cover, cover], -1), a)
+            return
+        centre, cover = state["centre"], state["cover"]
+        colour, shadow = out[f"skin_{light}"], out[f"skin_shadow_{light}"]
+        colour[band] = np.where(centre, colour[band] * cover, a[..., :3])
+        own = np.minimum(np.divide(a[..., 3:4], cover, out=np.zeros_like(cover), where=cover > 0), 1.0)
+        shadow[band] = np.where(centre, shadow[band], own)
+
+    return merge
