@@ -1,7 +1,7 @@
 #version 430
 // render_skin.vert.glsl: the posed skin mesh (unwelded triangles: per-corner UVs survive seams).
-// HP_SKIN_CENTROID: centroid outputs, as the fragment shader's inputs (the multisampled pass).
-#ifdef HP_SKIN_CENTROID
+// HP_SKIN_MSAA: centroid outputs, as the fragment shader's inputs (the multisampled pass).
+#ifdef HP_SKIN_MSAA
 #define HP_SKIN_OUT centroid out
 #else
 #define HP_SKIN_OUT out

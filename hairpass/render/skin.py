@@ -3,13 +3,14 @@
 
 At one sample a pixel (``[render] skin_samples = 1``) the layers and the holdout depth are one pass.
 With n > 1 that pass stays as it is (the depth the hair is held out against, the shading at every
-pixel centre) and a second, multisampled pass (n samples, centroid interpolation, drawn in bands of
-rows within ``MSAA_BUDGET``) gives the skin's coverage of each pixel, resolved by the driver's box
-average. Where the one-sample pass covers the pixel centre, the layers are its colours times that
-coverage: every pixel covered before keeps its shading (the interior is unchanged; an edge is
-premultiplied by its coverage). Where it does not, they are the multisampled pass's own resolve
-(premultiplied; the shadow divided back by the coverage). ``skin_shadow_<light>`` is never
-premultiplied: the comp masks the premultiplied ``skin_<light>`` with it as it is.
+pixel centre) and a second, multisampled pass (n samples, drawn in bands of rows within
+``MSAA_BUDGET``) gives each pixel's coverage by the skin, resolved by the driver's box average.
+Where the one-sample pass covers the pixel centre, the layers are its colours times that coverage
+(the second pass does not shade there): a pixel covered before keeps its shading, so the interior is
+unchanged and an edge is premultiplied by its coverage. Where it does not cover the centre, the
+layers are the second pass's own resolve (centroid-interpolated, premultiplied; the shadow divided
+back by the coverage). ``skin_shadow_<light>`` is never premultiplied: the comp masks the
+premultiplied ``skin_<light>`` with it as it is.
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ def render_skin(ctx, scene, mesh: Mesh | None, view, depth, shading, maps, shado
         _draw(ctx, prog, vao, lights, group, fbo, fbo, targets, W, H, 0, H, _put(out))
         if samples > 1:
             prog, vao = _program(ctx, scene, view, shading, maps, shadows, first_unit, vbo, group, objects,
-                                 centroid=True)
+                                 centre=targets[0])
             rows = band_rows(W, H, samples, 1 + group)
             ms = [ctx.renderbuffer((W, rows), 4, samples=samples, dtype="f4") for _ in range(1 + group)]
             ms_depth = ctx.depth_renderbuffer((W, rows), samples=samples)
@@ -117,16 +118,20 @@ def render_skin(ctx, scene, mesh: Mesh | None, view, depth, shading, maps, shado
     return out
 
 
-def _program(ctx, scene, view, shading, maps, shadows, first_unit, vbo, group, objects, centroid=False):
-    """The skin program (its uniforms, lights, maps and shadow maps set) and its vertex array."""
-    defines = {"HP_SKIN_GROUP": group, **({"HP_SKIN_CENTROID": 1} if centroid else {})}
+def _program(ctx, scene, view, shading, maps, shadows, first_unit, vbo, group, objects, centre=None):
+    """The skin program (its uniforms, lights, maps and shadow maps set) and its vertex array;
+    ``centre``: the one-sample ``skin`` texture, for the multisampled pass (``HP_SKIN_MSAA``)."""
+    defines = {"HP_SKIN_GROUP": group, **({"HP_SKIN_MSAA": 1} if centre is not None else {})}
     prog = glsl.program(ctx, vertex="render_skin.vert.glsl", fragment="render_skin.frag.glsl", defines=defines)
     objects.append(prog)
     vao = _vao(ctx, prog, vbo)
     objects.append(vao)
     set_uniform(prog, "hp_view_proj", view.view_proj)
     set_uniform(prog, "hp_eye", tuple(float(x) for x in view.eye))
-    shadows.bind(prog, set_shading(prog, scene, shading, maps, first_unit))
+    unit = shadows.bind(prog, set_shading(prog, scene, shading, maps, first_unit))
+    if centre is not None:
+        centre.use(location=unit)
+        set_uniform(prog, "hp_skin_centre", unit)
     return prog, vao
 
 
@@ -137,6 +142,7 @@ def _draw(ctx, prog, vao, lights, group, fbo, resolved, targets, W, H, y0, rows,
     h = targets[0].size[1]
     for first in range(0, max(1, len(lights)), group):
         set_uniform(prog, "hp_light_first", first)
+        set_uniform(prog, "hp_band_y0", y0)
         fbo.use()
         fbo.viewport = (0, -y0, W, H)
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
@@ -164,21 +170,24 @@ def _put(out):
 
 def _merge(out):
     """The multisampled pass's sink: its resolved coverage over the one-sample layers in ``out``
-    (the ``skin`` attachment, light None, comes first in each band)."""
+    (the ``skin`` attachment, light None, comes first in each band). Only the pixels it changes are
+    touched: partly covered, or covered with the centre off the skin."""
     state = {}
 
     def merge(band, light, a):
         if light is None:
             one = out["skin"][band]
-            centre = one[..., 3:4] > 0      # the one-sample pass covers the pixel centre
-            cover = a[..., 3:4]             # the resolved coverage
-            state.update(centre=centre, cover=cover)
-            out["skin"][band] = np.where(centre, np.concatenate([one[..., :3] * cover, cover], -1), a)
+            cover = a[..., 3]                           # the resolved coverage
+            centre = one[..., 3] > 0                    # the one-sample pass covers the pixel centre
+            at = np.nonzero(np.where(centre, cover < 1, cover > 0))
+            state.update(at=at, centre=centre[at], cover=cover[at][:, None])
+            c, k = state["centre"][:, None], state["cover"]
+            one[at] = np.where(c, np.concatenate([one[at][:, :3] * k, k], -1), a[at])
             return
-        centre, cover = state["centre"], state["cover"]
-        colour, shadow = out[f"skin_{light}"], out[f"skin_shadow_{light}"]
-        colour[band] = np.where(centre, colour[band] * cover, a[..., :3])
-        own = np.minimum(np.divide(a[..., 3:4], cover, out=np.zeros_like(cover), where=cover > 0), 1.0)
-        shadow[band] = np.where(centre, shadow[band], own)
+        at, c, k = state["at"], state["centre"][:, None], state["cover"]
+        colour, shadow = out[f"skin_{light}"][band], out[f"skin_shadow_{light}"][band]
+        colour[at] = np.where(c, colour[at] * k, a[at][:, :3])
+        own = np.minimum(np.divide(a[at][:, 3:4], k, out=np.zeros_like(k), where=k > 0), 1.0)
+        shadow[at] = np.where(c, shadow[at], own)
 
     return merge
