@@ -49,8 +49,8 @@ def test_composite_is_the_shake_tree_of_the_passes(demo_dir):
     hair = sum((un(p[f"diffuse_{l}"]) * un(p["colour"]) + un(p[f"specular_{l}"])) * (1 - un(p[f"shadow_{l}"]))
                for l in ("key", "rim")) * a
     sa = p["skin"][..., 3:4]
-    sun = lambda x: np.where(sa > 0, x / np.where(sa > 0, sa, 1.0), 0.0)
-    skin = sum(p[f"skin_{l}"] * (1 - sun(p[f"skin_shadow_{l}"])) for l in ("key", "rim"))
+    # skin_<l> is premultiplied by the skin's coverage, skin_shadow_<l> is not (a mask: docs/comp.md)
+    skin = sum(p[f"skin_{l}"] * (1 - p[f"skin_shadow_{l}"]) for l in ("key", "rim"))
     want = hair + (1 - a) * skin
     assert np.allclose(final[..., :3], want, atol=2e-3), float(np.abs(final[..., :3] - want).max())
     assert np.allclose(final[..., 3:4], a + (1 - a) * sa, atol=1e-4)
