@@ -9,11 +9,15 @@
 //
 // Input: the texel's linked list of fragments (shadow_deep.frag.glsl). A list may be any length: it is
 // taken in batches of the HP_SM_BATCH nearest fragments not yet taken, a selection by (depth,
-// alpha|mask, index): fragments that tie on all three are identical, so the result does not depend on
-// the order the raster's atomics linked them in. A batch is the first HP_SM_BATCH fragments not yet
-// taken as the list gives them, put in order by rank (each one's place is the count of those before
-// it: the same loops on every SIMD lane, no data-dependent shifting), and then, for a longer list, the
-// rest inserted where nearer than the batch's last (which drops out).
+// alpha|mask): fragments that tie on both are the same to V (the same depth, opacity and coverage), so
+// which of them a batch takes does not matter, only how many, and the result does not depend on the
+// order the raster's atomics linked them in. A batch is the first HP_SM_BATCH fragments not yet taken
+// as the list gives them, put in order by rank (each one's place is the count of those before it, ties
+// by their place in the batch: the same loops on every SIMD lane, no data-dependent shifting), and
+// then, for a longer list, the rest inserted where nearer than the batch's last (which drops out). The
+// next batch starts past the last one's last key: of the fragments equal to it, it skips as many as
+// were taken (the first met), so a run of equal keys may straddle batches. Two words a key, not three
+// (the fragment's index is not kept): fewer per-lane stores in the walk and the sort.
 //
 // Texels are taken in tiles of HP_SM_TILE x HP_SM_TILE (the software rasteriser draws tile by tile, so a
 // tile's fragments lie together in the arrays: the tile's lists stay in cache).
@@ -129,28 +133,31 @@ float quantise_v(float v) {
     return floor(v * 255.0 + 0.5) / 255.0;
 }
 
-// the selection's order: depth, then alpha|mask, then index (a tie on all three is the same fragment);
-// every key's three words are read once, when the list is walked, and compared in registers
-bool before(float za, uint aa, uint ia, float zb, uint ab, uint ib) {
-    return za < zb || (za == zb && (aa < ab || (aa == ab && ia < ib)));
+// the selection's order: depth, then alpha|mask (a tie on both is the same to V); every key's two
+// words are read once, when the list is walked, and compared in registers
+bool before(float za, uint aa, float zb, uint ab) {
+    return za < zb || (za == zb && aa < ab);
 }
 
 float bz[HP_SM_BATCH], sz[HP_SM_BATCH];   // a batch as walked / in order
 uint ba[HP_SM_BATCH], sa[HP_SM_BATCH];
-uint bi[HP_SM_BATCH], si[HP_SM_BATCH];
 
-// the walked entries [0, n) into order: each one's rank is the count of those before it (the keys are
-// distinct). Every lane runs the same loops, so no lane waits on another's data-dependent insertion.
+// the walked entries [0, n) into order: each one's rank is the count of those before it, equal keys
+// by their place in the batch (so the ranks are distinct). Every lane runs the same loops, so no lane
+// waits on another's data-dependent insertion.
 void rank_sort(int n) {
     for (int i = 0; i < n; ++i) {
         float zi = bz[i];
-        uint ai = ba[i], ii = bi[i];
+        uint ai = ba[i];
         int r = 0;
-        for (int j = 0; j < n; ++j) r += before(bz[j], ba[j], bi[j], zi, ai, ii) ? 1 : 0;
+        for (int j = 0; j < n; ++j) {
+            float zj = bz[j];
+            uint aj = ba[j];
+            r += (before(zj, aj, zi, ai) || (zj == zi && aj == ai && j < i)) ? 1 : 0;
+        }
         r = min(r, n - 1);
         sz[r] = zi;
         sa[r] = ai;
-        si[r] = ii;
     }
 }
 
@@ -190,25 +197,28 @@ void main() {
     for (int s = 0; s < 16; ++s) T[s] = 1.0;
     float V = 1.0;
     float last_z = -1e30;
-    uint last_a = 0u, last_i = 0u;
+    uint last_a = 0u;
+    int last_eq = 0;   // of the fragments equal to the last taken, how many have been taken
     bool first = true;
     float step_z = -1.0, step_v = 1.0;   // the step being gathered: its depth and the V before it
     while (V > 0.0) {
         // the fragments not yet taken, as the list gives them, up to a batch's worth
         int bn = 0;
         uint rest = HP_SM_END;   // the first entry past a full batch
+        int seen_eq = 0;         // entries equal to the last taken met so far
         for (uint q = head; q != HP_SM_END; q = hp_sm_next[q]) {
             float z = hp_sm_depth[q];
             uint a = hp_sm_alpha_mask[q];
             if (skin && z >= z_skin) continue;
-            if (!first && !before(last_z, last_a, last_i, z, a, q)) continue;
+            bool eq = !first && z == last_z && a == last_a;
+            seen_eq += eq ? 1 : 0;
+            if (!first && (before(z, a, last_z, last_a) || (eq && seen_eq <= last_eq))) continue;
             if (bn == HP_SM_BATCH) {
                 rest = q;
                 break;
             }
             bz[bn] = z;
             ba[bn] = a;
-            bi[bn] = q;
             bn += 1;
         }
         rank_sort(bn);
@@ -218,18 +228,18 @@ void main() {
             float z = hp_sm_depth[q];
             uint a = hp_sm_alpha_mask[q];
             if (skin && z >= z_skin) continue;
-            if (!first && !before(last_z, last_a, last_i, z, a, q)) continue;
-            if (!before(z, a, q, sz[HP_SM_BATCH - 1], sa[HP_SM_BATCH - 1], si[HP_SM_BATCH - 1])) continue;
+            bool eq = !first && z == last_z && a == last_a;
+            seen_eq += eq ? 1 : 0;
+            if (!first && (before(z, a, last_z, last_a) || (eq && seen_eq <= last_eq))) continue;
+            if (!before(z, a, sz[HP_SM_BATCH - 1], sa[HP_SM_BATCH - 1])) continue;
             int k = HP_SM_BATCH - 1;
-            while (k > 0 && before(z, a, q, sz[k - 1], sa[k - 1], si[k - 1])) {
+            while (k > 0 && before(z, a, sz[k - 1], sa[k - 1])) {
                 sz[k] = sz[k - 1];
                 sa[k] = sa[k - 1];
-                si[k] = si[k - 1];
                 k -= 1;
             }
             sz[k] = z;
             sa[k] = a;
-            si[k] = q;
         }
         if (bn == 0) break;
         for (int k = 0; k < bn && V > 0.0; ++k) {
@@ -251,9 +261,14 @@ void main() {
             }
             V = quantise_v(sum / 16.0);
         }
-        last_z = sz[bn - 1];
-        last_a = sa[bn - 1];
-        last_i = si[bn - 1];
+        // the next batch starts past this one's last: of the fragments equal to it, as many as taken
+        float nz = sz[bn - 1];
+        uint na = sa[bn - 1];
+        int n_eq = 0;
+        for (int k = 0; k < bn; ++k) n_eq += (sz[k] == nz && sa[k] == na) ? 1 : 0;
+        last_eq = (!first && nz == last_z && na == last_a) ? last_eq + n_eq : n_eq;
+        last_z = nz;
+        last_a = na;
         first = false;
         if (!over) break;
     }
