@@ -162,14 +162,12 @@ def frame_rib(scene, frame: int | None, out: Path, image: str, cache: bool = Fal
 def curves_archives(scene, frame, out: Path, binary: bool = False, written: dict | None = None) -> list[Path]:
     """The RIB archive of each ``[hair] curves`` file for ``frame`` (see the module's docstring), written
     where it must be converted; ``written`` (path -> archive) keeps a still file's archive across frames."""
-    from dataclasses import replace
-
     from . import curves, rib
+    from .render.sources import opacity_scale, scale_opacity
 
     written = {} if written is None else written
     hair = scene.hair
-    scale = np.asarray(hair.get("opacity", [1.0, 1.0]), np.float32).reshape(-1)
-    scale = np.repeat(scale, 2) if scale.size == 1 else scale
+    scale = opacity_scale(hair)
     tag = "" if frame is None else f".{frame:04d}"
     archives = []
     for i, pattern in enumerate(hair.get("curves") or []):
@@ -183,9 +181,7 @@ def curves_archives(scene, frame, out: Path, binary: bool = False, written: dict
                 raise InputError("no such hair curves file", src)
             archive = src
         else:
-            hairs = curves.load(src)
-            if not np.all(scale == 1.0):
-                hairs = replace(hairs, opacity=np.clip(hairs.opacity * scale[None, :], 0.0, 1.0).astype(np.float32))
+            hairs = scale_opacity(curves.load(src), hair)
             archive = out.parent / f"{out.stem}.curves{i}{tag if animated else ''}.rib"
             rib.write(archive, hairs, binary=binary)
         written[src] = archive

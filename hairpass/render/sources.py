@@ -36,13 +36,21 @@ def load_hairs(scene, frame=None) -> Hairs:
         from .. import curves
 
         parts.append(curves.load(_frame_file(path, frame)))
-    hairs = Hairs.concat(parts)
+    return scale_opacity(Hairs.concat(parts), hair)
+
+
+def opacity_scale(hair: dict) -> np.ndarray:
+    """``[hair] opacity`` as (root, tip) factors (a number is both)."""
     scale = np.asarray(hair.get("opacity", [1.0, 1.0]), np.float32).reshape(-1)
-    if scale.size == 1:
-        scale = np.repeat(scale, 2)
-    if not np.all(scale == 1.0):
-        hairs = replace(hairs, opacity=np.clip(hairs.opacity * scale[None, :], 0.0, 1.0).astype(np.float32))
-    return hairs
+    return np.repeat(scale, 2) if scale.size == 1 else scale
+
+
+def scale_opacity(hairs: Hairs, hair: dict) -> Hairs:
+    """``hairs`` with their opacity multiplied by ``[hair] opacity`` (clipped to [0, 1])."""
+    scale = opacity_scale(hair)
+    if np.all(scale == 1.0):
+        return hairs
+    return replace(hairs, opacity=np.clip(hairs.opacity * scale[None, :], 0.0, 1.0).astype(np.float32))
 
 
 def load_skin(scene, frame=None) -> Mesh | None:
