@@ -263,7 +263,7 @@ def test_a_damaged_cache_entry_is_a_miss(tmp_path):
     assert cache_mod.HairCache(tmp_path).get("ab" * 32) is None
 
 
-def test_the_cache_folder_is_pruned_least_recently_used_first(tmp_path):
+def test_the_cache_folder_is_pruned_least_recently_used_first(tmp_path, caplog):
     import os
 
     from hairpass.model import Hairs
@@ -292,9 +292,14 @@ def test_the_cache_folder_is_pruned_least_recently_used_first(tmp_path):
     assert shadow_entry.exists() and not c.path(keys[0]).exists() and c.path(keys[3]).exists()
     c.put(keys[0], h)
     assert not shadow_entry.exists()
+    caplog.clear()
     tiny = cache_mod.HairCache(tmp_path / "tiny", max_bytes=1)  # the entry just written is always kept
-    tiny.put(keys[0], h)
-    assert tiny.path(keys[0]).exists()
+    with caplog.at_level("WARNING", logger="hairpass.shots"):
+        tiny.put(keys[0], h)
+    assert tiny.path(keys[0]).exists() and "raise --cache-size" not in caplog.text
+    with caplog.at_level("WARNING", logger="hairpass.shots"):   # a budget too small for one render's entries
+        tiny.put(keys[1], h)
+    assert not tiny.path(keys[0]).exists() and "raise --cache-size" in caplog.text
     code, _, err = run_cli("render", "x.toml", "-o", tmp_path / "o.exr", "--cache-size", "-1")
     assert code == 1 and "--cache-size -1" in err
 

@@ -140,6 +140,8 @@ class HairCache:
         self.misses = 0
         self.shadow_hits = 0
         self.shadow_misses = 0
+        self._written: set = set()   # entries this process wrote (one of them pruned: the budget is too small)
+        self._warned = False
 
     def path(self, k: str) -> Path:
         return self.folder / k[:2] / f"{k}.npz"
@@ -159,6 +161,7 @@ class HairCache:
     def stored(self, path: Path):
         """A shadow entry was written: keep the folder within its budget."""
         self.shadow_misses += 1
+        self._written.add(Path(path))
         self.prune(keep=Path(path))
 
     def get(self, k: str) -> Hairs | None:
@@ -188,6 +191,7 @@ class HairCache:
         with atomic_path(self.path(k), suffix=".npz") as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, **{fl.name: getattr(hairs, fl.name) for fl in fields(Hairs)})
+        self._written.add(self.path(k))
         self.prune(keep=self.path(k))
 
     def prune(self, keep: Path | None = None) -> int:
@@ -215,6 +219,11 @@ class HairCache:
             except FileNotFoundError:
                 pass
             total -= size
+            if p in self._written and not self._warned:   # a render wider than the budget: nothing it
+                self._warned = True                       # writes lives long enough to be read again
+                log.warning("cache %s: its %.1f GiB budget is smaller than what this render stores, so its own "
+                            "entries are deleted before they can be reused; raise --cache-size (a 2048² deep "
+                            "shadow map is about 90 MB a light a frame)", self.folder, self.max_bytes / 2**30)
         if freed:
             log.info("cache: pruned %.0f MiB to stay within %.1f GiB", freed / 2**20, self.max_bytes / 2**30)
         return freed
