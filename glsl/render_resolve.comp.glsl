@@ -43,8 +43,9 @@ uniform float hp_min_transmittance;   // stop once less than this much light get
 #define HP_C_POSITION 11
 #define HP_C_NORMAL 14
 #define HP_C_V 17
-#define HP_C_LIGHT 18     // + 7 l: diffuse rgb, specular rgb, shadow
-#define HP_CHANNELS (18 + 7 * HP_NLIGHTS)
+#define HP_C_SHADING 18   // shift offset, diffuse-map factor, ks-map factor (the `shading` layer)
+#define HP_C_LIGHT 21     // + 7 l: diffuse rgb, specular rgb, shadow
+#define HP_CHANNELS (21 + 7 * HP_NLIGHTS)
 
 #ifndef HP_SHADOWED
 #define HP_SHADOWED 0xFFFF   // a bit per light that has a shadow map
@@ -101,6 +102,7 @@ void main() {
 
     vec4 beauty = vec4(0.0);
     vec3 colour_sum = vec3(0.0), tangent_sum = vec3(0.0), position_sum = vec3(0.0), normal_sum = vec3(0.0);
+    vec3 shading_sum = vec3(0.0);
     float v_sum = 0.0, depth = 0.0;
     vec3 diffuse_sum[HP_NLIGHTS_ARRAY];
     vec3 specular_sum[HP_NLIGHTS_ARRAY];
@@ -159,6 +161,9 @@ void main() {
             position_sum += w * P;
             normal_sum += w * hair.surface_normal;
             v_sum += w * v;
+            // the per-hair values hp_shade_hair_coloured uses, by the same functions (Relight re-shades with them)
+            shading_sum += w * vec3(hp_shift_offset(s), hp_map(hp_diffuse_map, HP_MAP_DIFFUSE, s.uv, vec4(1.0)).r,
+                                    hp_map(hp_ks_map, HP_MAP_KS, s.uv, vec4(1.0)).r);
             for (int l = 0; l < HP_NLIGHTS; ++l) {
                 vec3 dif, sp;
                 hp_shade_hair_coloured(s, col, l, dif, sp);
@@ -185,6 +190,7 @@ void main() {
         hp_out[o + uint(HP_C_TANGENT + c)] = tangent_sum[c];
         hp_out[o + uint(HP_C_POSITION + c)] = position_sum[c];
         hp_out[o + uint(HP_C_NORMAL + c)] = normal_sum[c];
+        hp_out[o + uint(HP_C_SHADING + c)] = shading_sum[c];
     }
     hp_out[o + uint(HP_C_DEPTH)] = depth;
     hp_out[o + uint(HP_C_V)] = v_sum;

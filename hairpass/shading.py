@@ -396,20 +396,27 @@ def shift_offset(s: HairSample, shading=None, maps: dict | None = None):
     return (F(sh.random_shift) * (2 * r2 - 1) + F(sh.shift_map_scale) * (m - F(0.5))).astype(F)
 
 
-def shade_hair(s: HairSample, light, shading=None, maps: dict | None = None, colour=None):
-    """``hp_shade_hair``: (diffuse, specular), each (n, 3), unshadowed, not premultiplied."""
+def shade_hair(s: HairSample, light, shading=None, maps: dict | None = None, colour=None,
+               offset=None, kd_scale=None, ks_scale=None):
+    """``hp_shade_hair``: (diffuse, specular), each (n, 3), unshadowed, not premultiplied.
+
+    ``offset``, ``kd_scale``, ``ks_scale`` ((n,) arrays, each optional) replace, when given, the
+    per-hair :func:`shift_offset`, the diffuse map's and the ks map's factors (what the renderer's
+    ``shading`` layer holds): the comp's Relight passes them per pixel.
+    """
     sh = shading or Shading()
     if colour is None:
         colour = hair_colour(s, sh, maps)
     L = light_dir(light, s.P)
     Lc = light_radiance(light, s.P, L)
-    kd = F(sh.kd) * _map_or(maps, "diffuse_map", s.uv, (1,))[..., 0]
+    kdm = _map_or(maps, "diffuse_map", s.uv, (1,))[..., 0] if kd_scale is None else np.asarray(kd_scale, F)
+    kd = F(sh.kd) * kdm
     diffuse = Lc * (kd * blended_diffuse(s.T, s.S, L))[..., None]
     N = ribbon_normal(s)
-    off = shift_offset(s, sh, maps)
+    off = shift_offset(s, sh, maps) if offset is None else np.asarray(offset, F)
     T1 = shift_tangent(s.T, N, F(sh.primary_shift) + off)
     T2 = shift_tangent(s.T, N, F(sh.secondary_shift) + off)
-    ksm = _map_or(maps, "ks_map", s.uv, (1,))[..., 0]
+    ksm = _map_or(maps, "ks_map", s.uv, (1,))[..., 0] if ks_scale is None else np.asarray(ks_scale, F)
     spec = (F(sh.ks) * kk_specular(T1, L, s.E, sh.primary_exponent))[..., None] \
         + (F(sh.secondary_ks) * kk_specular(T2, L, s.E, sh.secondary_exponent))[..., None] \
         * np.asarray(sh.secondary_tint, F) * colour

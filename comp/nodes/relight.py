@@ -5,9 +5,14 @@ The renderer writes ``tangent``, ``position``, ``normal`` (the skin normal at th
 with the shading engineer's numpy twins of the GLSL (:func:`hairpass.shading.shade_hair`, the same
 maths the renderer runs) for the light and lobe settings given, and writes the result back,
 premultiplied, as ``diffuse_<light>`` and ``specular_<light>``: the rest of the tree (the Shake
-preset) then composites the moved light as if it had been rendered. Exact where one fragment covers
-a pixel and the per-hair shift jitter (`random_shift`) and maps are off; approximate where several
-hairs mix (their averaged tangent is shaded once).
+preset) then composites the moved light as if it had been rendered.
+
+With the renderer's ``shading`` layer (the per-hair shift offset — `random_shift` jitter plus the
+shift map — and the diffuse map's and ks map's factors, premultiplied), divided by A, each pixel is
+shaded with the values the renderer used: exact where one fragment covers a pixel, whatever the
+jitter and the maps. Without it, Relight behaves as before: no jitter, no maps (offset 0, factors 1),
+exact only for a render with `random_shift = 0` and no ks/shift/diffuse map. Approximate where several
+hairs mix (their averaged tangent and shading values are shaded once).
 """
 
 from __future__ import annotations
@@ -113,7 +118,11 @@ class Relight(Node):
                                  primary_shift=self["primary_shift"], secondary_ks=self["secondary_ks"],
                                  secondary_exponent=self["secondary_exponent"],
                                  secondary_shift=self["secondary_shift"], random_shift=0.0, shift_map_scale=0.0)
-            d, s = shading.shade_hair(sample, light, sh, None, colour=colour)
+            over = {}
+            if "shading" in p.layers:   # the per-hair shift offset and map factors the render used
+                k = (p.layer("shading") * inv)[covered]
+                over = dict(offset=k[:, 0], kd_scale=k[:, 1], ks_scale=k[:, 2])
+            d, s = shading.shade_hair(sample, light, sh, None, colour=colour, **over)
             diffuse[covered] = d * a[covered]
             specular[covered] = s * a[covered]
         name = self["light"]

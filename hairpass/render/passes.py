@@ -3,6 +3,8 @@
 Every hair layer is premultiplied: it accumulates, per pixel, sum_i w_i X_i over the hair fragments
 sorted near to far, w_i = a_i prod_{j nearer} (1 - a_j); ``A`` = sum_i w_i. ``depth`` is the
 exception: the camera distance of the nearest fragment that contributes, 0 where there is no hair.
+``shading`` holds, premultiplied, the three per-hair values the shading used (hp_shift_offset, the
+diffuse map's and the ks map's factors), so the comp's Relight can re-shade exactly.
 """
 
 from __future__ import annotations
@@ -13,8 +15,10 @@ from ..errors import InputError
 
 # the layout of glsl/render_resolve.comp.glsl: name -> (first channel, count)
 HAIR = {"": (0, 4), "colour": (4, 3), "depth": (7, 1), "tangent": (8, 3), "position": (11, 3),
-        "normal": (14, 3), "v": (17, 1)}
-LIGHT_BASE, PER_LIGHT = 18, 7
+        "normal": (14, 3), "v": (17, 1), "shading": (18, 3)}
+LIGHT_BASE, PER_LIGHT = 21, 7
+# the hair layers written only when [render] layers names them (the rest of HAIR always is)
+DATA = ("tangent", "position", "normal", "v", "shading")
 PER_LIGHT_LAYERS = {"diffuse": (0, 3), "specular": (3, 3), "shadow": (6, 1)}
 
 
@@ -22,12 +26,12 @@ def channels(n_lights: int) -> int:
     return LIGHT_BASE + PER_LIGHT * n_lights
 
 
-def layer_names(scene, extra=("tangent", "position", "normal", "v")) -> list[str]:
+def layer_names(scene, extra=("tangent", "position", "normal", "v", "shading")) -> list[str]:
     """Every layer a frame of ``scene`` gets, in the order it is written."""
     names = ["", "colour", "depth"]
     for l in scene.lights:
         names += [f"diffuse_{l.name}", f"specular_{l.name}", f"shadow_{l.name}"]
-    names += [x for x in ("tangent", "position", "normal", "v") if x in extra]
+    names += [x for x in DATA if x in extra]
     if scene.skin is not None:
         names.append("skin")
         for l in scene.lights:
@@ -44,7 +48,7 @@ def split_layers(scene, hair: np.ndarray, skin: dict, extra) -> dict[str, np.nda
     flip = lambda a: np.ascontiguousarray(a[::-1])
     layers = {}
     for name, (c, n) in HAIR.items():
-        if name in ("tangent", "position", "normal", "v") and name not in extra:
+        if name in DATA and name not in extra:
             continue
         layers[name] = hair[..., c:c + n]
     for i, l in enumerate(scene.lights):

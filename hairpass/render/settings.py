@@ -12,7 +12,7 @@
 | ``min_transmittance`` | float | 0.001 | the resolve stops blending a pixel once less light than this gets through its nearer hair (what it skips adds less than this to any pass); 0: blend every fragment |
 | ``depth_bias`` | float | 0.5 | hair depth moved toward the eye by this many hair widths before the skin holdout test (the front of the hair's cylinder: roots on the skin are not hidden by it) |
 | ``skin_samples`` | int | 4 | samples per pixel of the skin's layers (MSAA: the edge's alpha is the skin's coverage, its colours premultiplied by it): 1, 2, 4, 8, 16 or 32, clamped (logged once) to the driver's most; 1: one sample per pixel, as before. The holdout depth the hair is tested against stays one sample per pixel |
-| ``layers`` | list | ["tangent", "position", "normal", "v"] | extra layers written beside the contract's passes |
+| ``layers`` | list | ["tangent", "position", "normal", "v", "shading"] | extra layers written beside the contract's passes |
 | ``compression`` | str | "zip" | EXR compression, lossless: zip, zips, piz, rle, zstd, none (zstd: fastest to read back into ``hairpass comp``, but only OpenEXR ≥ 3.4 reads it) |
 """
 
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from ..errors import InputError
 
-EXTRA_LAYERS = ("tangent", "position", "normal", "v")
+EXTRA_LAYERS = ("tangent", "position", "normal", "v", "shading")
 SKIN_SAMPLES = (1, 2, 4, 8, 16, 32)   # GL sample counts are powers of two
 
 SCHEMA: dict[str, tuple] = {
@@ -36,7 +36,7 @@ SCHEMA: dict[str, tuple] = {
     "min_transmittance": ("float", 1e-3, "stop blending a pixel below this transmittance (0: never)"),
     "depth_bias": ("float", 0.5, "hair depth moved toward the eye by this many widths for the skin holdout"),
     "skin_samples": ("int", 4, "samples per pixel of the skin's layers (MSAA): 1, 2, 4, 8, 16, 32; clamped to the driver's most"),
-    "layers": ("strlist", list(EXTRA_LAYERS), "extra layers: tangent, position, normal, v"),
+    "layers": ("strlist", list(EXTRA_LAYERS), "extra layers: tangent, position, normal, v, shading"),
     "compression": ("str", "zip", "EXR compression (lossless): zip, zips, piz, rle, zstd, none"),
 }
 
