@@ -86,7 +86,7 @@ class Relight(Node):
         missing = [k for k in _NEEDED if k not in p.layers]
         if missing:
             raise GraphError(f"{self.where()}the input has no {', '.join(missing)} layer: render with "
-                             f"[render] layers = [\"tangent\", \"position\", \"normal\", \"v\"]")
+                             f"[render] layers = [\"tangent\", \"position\", \"normal\", \"v\", \"shading\"]")
         a = p.rgba[..., 3:4]
         covered = a[..., 0] > 0
         inv = np.where(a > 0, 1.0 / np.where(a > 0, a, 1.0), 0.0).astype(np.float32)
