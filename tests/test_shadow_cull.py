@@ -38,15 +38,20 @@ def geometry():
     return fur(), sphere()
 
 
-@pytest.mark.parametrize("light", ["distant", "spot"])
-@pytest.mark.parametrize("eps", [0.0, 0.01])
-def test_culled_build_has_the_same_nodes(gl, geometry, light, eps):
+def without_and_with(gl, geometry, light, eps, **off):
+    """The 160² deep map of ``light`` built with ``off`` (a cull turned off) and as by default."""
     hairs, skin = geometry
     s = sc.from_dict({"light": [{**LIGHTS[light], "shadow": "deep", "shadow_resolution": 160,
                                  "shadow_error": eps}]})
     opts = shadow.light_options(s, 0)
-    full = shadow.build_light(gl, s.lights[0], hairs, skin, opts, cull=False)
-    culled = shadow.build_light(gl, s.lights[0], hairs, skin, opts, cull=True)
+    return (shadow.build_light(gl, s.lights[0], hairs, skin, opts, **off),
+            shadow.build_light(gl, s.lights[0], hairs, skin, opts))
+
+
+@pytest.mark.parametrize("light", ["distant", "spot"])
+@pytest.mark.parametrize("eps", [0.0, 0.01])
+def test_culled_build_has_the_same_nodes(gl, geometry, light, eps):
+    full, culled = without_and_with(gl, geometry, light, eps, cull=False)
     assert np.array_equal(culled.index, full.index)
     assert np.array_equal(culled.pool, full.pool)
     # the far side's fur is gone before the lists: far fewer fragments, yet every node kept
@@ -89,12 +94,8 @@ def test_a_short_pool_is_grown_with_the_same_nodes(gl, geometry, monkeypatch, ca
 @pytest.mark.parametrize("eps", [0.0, 0.01])
 def test_whole_hairs_culled_give_the_same_nodes(gl, geometry, light, eps):
     """Hairs left out of the draw (wholly behind the skin by the host's bound) change no node."""
-    hairs, skin = geometry
-    s = sc.from_dict({"light": [{**LIGHTS[light], "shadow": "deep", "shadow_resolution": 160,
-                                 "shadow_error": eps}]})
-    opts = shadow.light_options(s, 0)
-    every = shadow.build_light(gl, s.lights[0], hairs, skin, opts, hair_cull=False)
-    some = shadow.build_light(gl, s.lights[0], hairs, skin, opts)
+    every, some = without_and_with(gl, geometry, light, eps, hair_cull=False)
+    hairs = geometry[0]
     assert np.array_equal(some.index, every.index)
     assert np.array_equal(some.pool, every.pool)
     assert some.stats["fragments"] == every.stats["fragments"]
