@@ -28,13 +28,14 @@ log = logging.getLogger("hairpass.comp")
 
 
 def run(graph: Graph, frames: list[int] | None = None, output=None, png=None, display: str = "sRGB",
-        layers: tuple[str, ...] = ("",), proxy: float = 1.0, roi=None, progress: bool = True,
+        layers: tuple[str, ...] = ("",), proxy: float = 1.0, roi=None, progress: bool | None = None,
         compression: str = "zip", workers: int = 0, scheduler: str | None = None, client=None) -> list[Path]:
     """Evaluate ``graph`` for each frame (None: one still) and write the results.
 
     ``output``: EXR file or pattern for the output node's ``layers`` (``compression``, lossless, as
     hairpass.exr.LOSSLESS names them); ``png``: a preview of it through ``display``; besides these
-    every Write node in the graph runs. ``workers`` / ``scheduler``: the frames as farm tasks (see the
+    every Write node in the graph runs. ``progress``: a bar on stderr for a frame range (None: only when
+    stderr is a terminal; a log gets a line per frame with -v). ``workers`` / ``scheduler``: the frames as farm tasks (see the
     module), or on ``client``, a ``distributed.Client`` kept open across runs. Returns the files
     written. Each file is written whole or not at all, so a failed frame leaves the others intact; on the farm every other frame still runs, and the failures are raised
     together at the end.
@@ -46,8 +47,8 @@ def run(graph: Graph, frames: list[int] | None = None, output=None, png=None, di
     frames_ = [None] if not frames else list(frames)
     opts = dict(output=output, png=png, display=display, layers=tuple(layers), proxy=proxy, roi=roi,
                 compression=compression)
-    bar = tqdm(total=len(frames_), desc="comp", unit="frame", disable=not progress or not frames, leave=True,
-               file=sys.stderr)
+    bar = tqdm(total=len(frames_), desc="comp", unit="frame", leave=True, file=sys.stderr,
+               disable=True if not frames or progress is False else (None if progress is None else False))
     written: list[Path] = []
     try:
         if workers or scheduler or client is not None:
@@ -78,8 +79,8 @@ def frame(graph: Graph, f: int | None, output=None, png=None, display: str = "sR
     for w in graph.writes():
         graph.evaluate(w, frame=f, roi=roi, proxy=proxy)
         written.append(frame_path(graph[w]["file"], f))
-    log.info("frame %s: %d nodes computed, cache %.0f MiB", f, sum(graph.computed.values()),
-             graph.cache.bytes / 2**20)
+    log.info("%s: %d nodes computed, cache %.0f MiB, wrote %s", "still" if f is None else f"frame {f}",
+             sum(graph.computed.values()), graph.cache.bytes / 2**20, ", ".join(str(p) for p in written) or "nothing")
     graph.cache.clear()  # a frame's results are of no use to the next one
     return written
 

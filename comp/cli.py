@@ -39,7 +39,8 @@ def add_arguments(p):
     p.add_argument("--workers", type=int, default=0, metavar="N",
                    help="composite the frames on a local farm of N processes (as hairpass render --workers)")
     p.add_argument("--scheduler", metavar="tcp://HOST:8786", help="composite the frames on a running Dask cluster")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (there is one only when stderr is a terminal; -v logs a line per frame)")
 
 
 def _apply_set(g, spec: str):
@@ -49,12 +50,24 @@ def _apply_set(g, spec: str):
         raise GraphError(f"--set '{spec}': write NODE.PARAM=VALUE, e.g. bright_key.value=0.5")
     try:
         value = json.loads(raw)
-    except json.JSONDecodeError:
+    except (json.JSONDecodeError, RecursionError):
         value = raw
+    if node not in g.nodes:
+        raise GraphError(f"--set '{spec}': no node '{node}' in the graph; its nodes: {', '.join(g.nodes)}")
     g[node].set(**{param: value})
 
 
 def run(args) -> int:
+    """The command; an error without a file of its own (a node's) names the graph file."""
+    try:
+        return _run(args)
+    except GraphError as e:
+        if e.path is None and args.graph:
+            raise e.at(args.graph) from None
+        raise
+
+
+def _run(args) -> int:
     if bool(args.graph) == bool(args.preset):
         raise GraphError("give a graph file or --preset shake (one of them)")
     if args.preset:
@@ -86,7 +99,7 @@ def run(args) -> int:
     frames = parse_frames(args.frames) if args.frames else None
     reuse_freed_memory()  # frame after frame of the same sizes
     written = batch.run(g, frames, args.output, args.png, args.display, proxy=args.proxy,
-                        progress=not args.no_progress, compression=args.compression, workers=args.workers,
+                        progress=False if args.no_progress else None, compression=args.compression, workers=args.workers,
                         scheduler=args.scheduler)
     if getattr(args, "verbose", False):
         for w in written:

@@ -79,17 +79,25 @@ def from_dict(d, path=None) -> Graph:
             raise err(f"node '{nd['name']}': 'params' must be an object and 'inputs' an object of node names")
         try:
             cls = node_type(nd["type"], f"node '{nd['name']}': ")
+            known = [p.name for p in cls.params]
+            unknown = [k for k in params if k not in known]
+            if unknown:   # before the call: a parameter called "name" is no keyword clash, just unknown
+                raise GraphError(f"node '{nd['name']}' ({cls.__name__}): no parameter '{unknown[0]}'; it has: "
+                                 f"{', '.join(known) or 'none'}")
             g.add(cls, nd["name"], inputs, **params)
         except GraphError as e:
-            raise err(str(e)) from None
+            raise err(e.message) from None
     out = d.get("output")
     if out is not None and not isinstance(out, str):
         raise err("'output' must be a node name")
-    g.output = out
+    if out is None and not g.nodes:
+        raise err("the graph has no nodes: nothing to compute")
+    if out is not None:
+        g.output = out   # else the last node added, as Graph.add leaves it
     try:
         g.check()
     except GraphError as e:
-        raise err(str(e)) from None
+        raise err(e.message) from None
     return g
 
 
@@ -97,7 +105,9 @@ def loads(text: str, path=None) -> Graph:
     try:
         d = json.loads(text)
     except json.JSONDecodeError as e:
-        raise GraphError(f"not JSON: {e.msg}", path, e.lineno) from None
+        raise GraphError(f"not JSON: {e.msg} (column {e.colno})", path, e.lineno) from None
+    except RecursionError:
+        raise GraphError("not a graph: JSON nested too deeply", path) from None
     return from_dict(d, path)
 
 
@@ -105,4 +115,8 @@ def load(path) -> Graph:
     path = Path(path)
     if not path.is_file():
         raise GraphError("no such graph file", path)
-    return loads(path.read_text(), path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise GraphError(f"not UTF-8 text (byte {e.start}): a graph file is JSON, UTF-8", path) from None
+    return loads(text, path)

@@ -30,6 +30,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
+from hairpass import limits
 from hairpass.errors import InputError
 from hairpass.param import Param, ParamError
 
@@ -65,6 +66,12 @@ def check_param(p: Param, v, where: str):
         return p.check(v)
     except ParamError:
         raise GraphError(f"{where}parameter '{p.name}' must be {p.describe()}, got {v!r}") from None
+
+
+def check_size(node: "Node", w: int, h: int, what: str = "a picture of") -> None:
+    """Refuse a region or picture of ``w`` × ``h`` over the pixels limit (:mod:`hairpass.limits`) before a
+    node allocates it."""
+    limits.check("pixels", max(w, 0) * max(h, 0), f"{node.where()}would make {what} {w}x{h} =")
 
 
 # --- requests and nodes -----------------------------------------------------------------------
@@ -244,6 +251,8 @@ class Cache:
 
 #: strips of a pointwise chain per thread (when ``strip_rows`` is not given)
 STRIPS_PER_THREAD = 2
+#: the longest chain of inputs a graph may have (pulling and hashing recurse along it)
+MAX_DEPTH = 200
 
 
 class Graph:
@@ -325,17 +334,14 @@ class Graph:
                 raise GraphError(f"the output node '{r}' is not in the graph")
         order: list[str] = []
         state: dict[str, int] = {}  # 1 on the path being walked, 2 done
+        depth: dict[str, int] = {}  # the longest chain of inputs under a node, itself included
 
-        def visit(name, path):
-            if state.get(name) == 2:
-                return
-            if state.get(name) == 1:
-                cycle = path[path.index(name):] + [name]
-                raise GraphError(f"node '{name}': the graph has a cycle: {' -> '.join(cycle)}")
+        def enter(name):
             node = self.nodes[name]
             state[name] = 1
             for p in node.params:
                 node.values[p.name] = check_param(p, node.values.get(p.name, p.default), node.where())
+            srcs = []
             for inp in node.inputs:
                 src = node.inputs_from.get(inp)
                 if src is None:
@@ -344,12 +350,33 @@ class Graph:
                     continue
                 if src not in self.nodes:
                     raise GraphError(f"{node.where()}input '{inp}' comes from '{src}', which is not in the graph")
-                visit(src, path + [name])
-            state[name] = 2
-            order.append(name)
+                srcs.append(src)
+            return iter(srcs)
 
+        # depth first, without recursion (a file may chain any number of nodes), inputs before users
         for r in roots:
-            visit(r, [])
+            if state.get(r) == 2:
+                continue
+            path, stack = [r], [enter(r)]
+            while stack:
+                src = next(stack[-1], None)
+                if src is None:
+                    name = path.pop()
+                    stack.pop()
+                    state[name] = 2
+                    node = self.nodes[name]
+                    depth[name] = 1 + max((depth[s] for s in node.inputs_from.values() if s in depth), default=0)
+                    if depth[name] > MAX_DEPTH:
+                        raise GraphError(f"{node.where()}{depth[name]} nodes deep: a chain of inputs longer than "
+                                         f"{MAX_DEPTH} nodes is refused (evaluation recurses along it); "
+                                         "combine nodes, e.g. a sum of many layers as a tree of Adds")
+                    order.append(name)
+                elif state.get(src) == 1:
+                    cycle = path[path.index(src):] + [src]
+                    raise GraphError(f"node '{src}': the graph has a cycle: {' -> '.join(cycle)}")
+                elif state.get(src) != 2:
+                    path.append(src)
+                    stack.append(enter(src))
         return order
 
     # --- hashing and evaluation ---
@@ -405,6 +432,8 @@ class Graph:
         if node.whole and req.box is not None:
             whole = self._pull(name, replace(req, box=None), hashes, memo)
             return crop(whole, req.box)
+        if req.box is not None:
+            check_size(node, req.box[2] - req.box[0], req.box[3] - req.box[1], "a region of")
         key = self._hash(name, req, hashes)
         if key in memo:
             return memo[key]

@@ -11,8 +11,11 @@ import importlib
 import logging
 import sys
 
-from . import __version__
+from . import __version__, limits
 from .errors import HairpassError
+
+DESCRIPTION = ("Short hair and fur: groom control hairs on a skin, interpolate them at render time, render "
+               "float passes and composite them. Each command below has its own --help.")
 
 # subcommand -> (module, one-line help); the contract of shared/DESIGN.md
 COMMANDS = {
@@ -29,7 +32,7 @@ COMMANDS = {
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser; ``command``: the subcommand whose module is imported for its arguments (None:
     every one, as for documentation)."""
-    p = argparse.ArgumentParser(prog="hairpass", description=__doc__.split("\n")[0].strip())
+    p = argparse.ArgumentParser(prog="hairpass", description=DESCRIPTION)
     p.add_argument("--version", action="version", version=f"hairpass {__version__}")
     p.add_argument("-v", "--verbose", action="store_true", help="say more (GL renderer, timings)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -45,6 +48,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
             sp.set_defaults(_missing=str(e))
             continue
         mod.add_arguments(sp)
+        limits.add_arguments(sp)
     return p
 
 
@@ -54,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser(command).parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="hairpass: %(message)s", stream=sys.stderr)
+    limits.apply_arguments(args)
     return run_guarded(lambda: importlib.import_module(args._module).run(args), args)
 
 

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import json
 import warnings
-import zipfile
 from pathlib import Path
 from xml.sax import SAXParseException
 
@@ -38,9 +37,12 @@ import numpy as np
 from defusedxml.common import DefusedXmlException
 from defusedxml.expatreader import DefusedExpatParser
 
+from . import limits
 from .errors import InputError
 from .files import atomic_path
 from .model import ControlHairs, Hairs
+from .npfile import load_npz
+from .numtext import strict_float, strict_int
 
 FORMAT = b"hairpass-control 1"
 VERSION = "1"
@@ -171,25 +173,45 @@ def read(path) -> ControlHairs:
 
 
 def read_compact(path) -> ControlHairs:
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            d = {k: z[k] for k in z.files}
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as e:
-        raise InputError(f"not a readable compact control-hair file ({e})", path) from None
+    d = load_npz(path)
     if d.get("format") is None or d["format"].tobytes() != FORMAT:
         raise InputError("a zip file but not a hairpass compact control-hair file (no 'format' entry "
                          f"{FORMAT.decode()!r})", path)
     try:
         meta = json.loads(d.pop("meta").tobytes().decode()) if "meta" in d else {}
+        if not isinstance(meta, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in meta.items()):
+            raise ValueError("'meta' must be a JSON object of strings")
         params = {k[6:]: d.pop(k) for k in list(d) if k.startswith("param.")}
         guard = {k[6:]: d.pop(k) for k in list(d) if k.startswith("guard.")}
         d.pop("format")
+        known = {"triangle_id", "triangles", "density", "rest_area", "cvs", "normal", "uv", "root_width",
+                 "tip_width", "root_colour", "tip_colour", "opacity", "vertex"}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown entries {sorted(unknown)}")
         ch = ControlHairs(**d, params=params, guard=Hairs(**guard).validate() if guard else None, meta=meta)
         ch.validate()
-    except (TypeError, ValueError, KeyError) as e:
-        raise InputError(f"compact control-hair file is malformed: {e}", path) from None
+        for name, v in params.items():
+            if v.dtype != np.float32 or v.ndim not in (1, 2) or len(v) != ch.n_points:
+                raise ValueError(f"param.{name} is {v.dtype} {v.shape}, expected float32 ({ch.n_points},) or "
+                                 f"({ch.n_points}, k)")
+    except (TypeError, ValueError, KeyError, UnicodeError) as e:
+        raise InputError(f"compact control-hair file is malformed: {' '.join(str(e).split())[:300]}", path) from None
     _check_values(ch, path)
+    _check_cost(ch, path)
     return ch
+
+
+def _check_cost(ch: ControlHairs, path, line_of=None) -> None:
+    """Refuse a file whose triangles would grow more hairs than the hairs limit (before any is grown)."""
+    e = ch.density.astype(np.float64) * ch.rest_area.astype(np.float64)
+    total = float(e.sum()) + (len(ch.guard) if ch.guard is not None else 0)
+    most = limits.limit("hairs")
+    if most and not total <= most:
+        i = int(np.argmax(e)) if len(e) else 0
+        worst = (f" (triangle {int(ch.triangle_id[i])}: density {float(ch.density[i]):g} × restArea "
+                 f"{float(ch.rest_area[i]):g})") if len(e) else ""
+        limits.check("hairs", total, f"would grow{worst}", path, None if line_of is None else line_of(i))
 
 
 def _check_values(ch: ControlHairs, path, lines=None):
@@ -372,13 +394,15 @@ def _parse_columns(rows: list[tuple], names: list[str], widths: list[int], lines
         if a is None or a.size != counts.sum():
             for i, s in enumerate(col):
                 try:
-                    [float(x) for x in s.split()]
+                    [strict_float(x) for x in s.split()]
                 except ValueError:
-                    raise InputError(f"{what} {name}=\"{s}\": not a number", path, lines[i]) from None
+                    raise InputError(f"{what} {name}=\"{_cut(s)}\": not a number", path, lines[i]) from None
+            raise InputError(f"{what} {name}: a value numpy cannot read as a number (write plain decimals)", path,
+                             lines[0] if lines else None)
         bad = np.flatnonzero(counts != k)
         if len(bad):
             i = int(bad[0])
-            raise InputError(f"{what} {name}=\"{col[i]}\": {counts[i]} numbers, expected {k}", path, lines[i])
+            raise InputError(f"{what} {name}=\"{_cut(col[i])}\": {counts[i]} numbers, expected {k}", path, lines[i])
         out.append(a.astype(dtype).reshape(len(col), k))
     return out
 
@@ -403,6 +427,12 @@ def read_xml(path) -> ControlHairs:
         line = r.parser.CurrentLineNumber if r.parser is not None else None
         raise InputError(f"refused: {type(e).__name__} ({e}); a control-hair file has no DTD and no entities "
                          "(a guard against billion-laughs and external-entity attacks)", path, line) from None
+    except (LookupError, UnicodeError) as e:   # encoding="bogus", or bytes that are not in the encoding
+        line = r.parser.CurrentLineNumber if r.parser is not None else None
+        raise InputError(f"cannot decode the text ({' '.join(str(e).split())[:200]}); a control-hair file is "
+                         "UTF-8 XML", path, line) from None
+    except RecursionError:
+        raise InputError("nested too deeply", path) from None
     if r.root is None:
         raise InputError("no <controlHairs> root element", path)
     return _assemble(r, path)
@@ -454,6 +484,7 @@ def _assemble(r: _Reader, path) -> ControlHairs:
     for f in ("P", "width", "colour", "opacity", "surface_normal", "surface_uv", "rand"):
         lines[f"guard {f}"] = lambda i: r.guard_line[i]
     _check_values(ch.validate(), path, lines)
+    _check_cost(ch, path, lambda i: r.tri_line[i] if i < len(r.tri_line) else None)
     return ch
 
 
@@ -463,9 +494,9 @@ def _order_points(r: _Reader, N: int, path) -> None:
         try:
             ids = np.empty(N, np.int64)
             for k, i in r.points.items():
-                ids[i] = int(k)
-        except ValueError:
-            raise InputError(f"<point id=\"{k}\">: not an integer", path, r.pt_line[i]) from None
+                ids[i] = strict_int(k)
+        except (ValueError, OverflowError):
+            raise InputError(f"<point id=\"{_cut(k)}\">: not an integer 0..{N - 1}", path, r.pt_line[i]) from None
         if not np.array_equal(np.sort(ids), np.arange(N)):
             bad = int(np.flatnonzero(np.sort(ids) != np.arange(N))[0])
             raise InputError(f"point ids must be 0..{N - 1}, each once; id {bad} is missing or out of range",
@@ -481,11 +512,7 @@ def _order_points(r: _Reader, N: int, path) -> None:
 
 def _triangle_columns(r: _Reader, T: int, path):
     """(ids int64, density, rest area) of the triangles; ids must be integers, each once."""
-    try:
-        tid = np.array(r.tri_id, dtype=np.int64)
-    except ValueError:
-        bad = next(i for i, s in enumerate(r.tri_id) if not s.lstrip("-").isdigit())
-        raise InputError(f"<triangle id=\"{r.tri_id[bad]}\">: not an integer", path, r.tri_line[bad]) from None
+    tid = _int_column(r.tri_id, r.tri_line, path, "<triangle id")
     dens, area = _parse_columns(list(zip(r.tri_dens, r.tri_area)), ["density", "restArea"], [1, 1],
                                 r.tri_line, path, "<triangle>")
     if len(np.unique(tid)) != T:
@@ -495,15 +522,32 @@ def _triangle_columns(r: _Reader, T: int, path):
     return tid, dens, area
 
 
+def _int_column(texts: list[str], lines: list[int], path, what: str) -> np.ndarray:
+    """(n,) int64 of decimal integer attributes; a bad or out-of-range one named with its line."""
+    for i, t in enumerate(texts):
+        try:
+            v = strict_int(t)
+        except ValueError:
+            raise InputError(f"{what}=\"{_cut(t)}\">: not an integer", path, lines[i]) from None
+        if not -2**63 <= v < 2**63:
+            raise InputError(f"{what}=\"{_cut(t)}\">: out of the 64-bit integer range", path, lines[i])
+    return np.array([int(t) for t in texts], dtype=np.int64)
+
+
+def _cut(text: str, most: int = 60) -> str:
+    """``text`` for a one-line message: line breaks escaped, cut to ``most`` characters."""
+    text = str(text).replace("\n", "\\n").replace("\r", "\\r")
+    return text if len(text) <= most else text[:most - 3] + "..."
+
+
 def _vertex_column(r: _Reader, N: int, path) -> np.ndarray | None:
     """The points' skin vertex (int64), or None where no point gives one; all or none must."""
     if N and all(v is not None for v in r.pt_vertex):
-        try:
-            return np.array(r.pt_vertex, dtype=np.int64)
-        except ValueError:
-            bad = next(i for i, s in enumerate(r.pt_vertex) if not s.lstrip("-").isdigit())
-            raise InputError(f"<point vertex=\"{r.pt_vertex[bad]}\">: not an integer", path,
-                             r.pt_line[bad]) from None
+        v = _int_column(r.pt_vertex, r.pt_line, path, "<point vertex")
+        if (v < 0).any():
+            i = int(np.flatnonzero(v < 0)[0])
+            raise InputError(f"<point vertex=\"{r.pt_vertex[i]}\">: a skin vertex id is >= 0", path, r.pt_line[i])
+        return v
     if any(v is not None for v in r.pt_vertex):
         i = next(i for i, v in enumerate(r.pt_vertex) if v is None)
         raise InputError("this <point> has no vertex attribute while others have one", path, r.pt_line[i])

@@ -15,11 +15,12 @@ from tqdm import tqdm
 
 from comp import batch, presets
 
-from . import controlfile, creature, obj
+from . import controlfile, creature, limits, obj
 from . import scene as scene_mod
 from .errors import InputError
 from .files import frame_path, parse_frames, write_text
-from .groom import groom, load_params
+from .groom import PARAMS, groom, load_params
+from .param import ParamError
 from .render import write_frame
 
 log = logging.getLogger("hairpass.demo")
@@ -90,16 +91,26 @@ def add_arguments(p):
 
 def run(args) -> int:
     out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
     try:
         width, height = (int(x) for x in args.resolution.lower().split("x"))
     except ValueError:
-        raise InputError(f"--resolution {args.resolution!r}: expected WIDTHxHEIGHT, e.g. 960x540")
+        raise InputError(f"--resolution {args.resolution!r}: expected WIDTHxHEIGHT, e.g. 960x540") from None
+    # the options checked as the files they go into will check them, before anything is made
+    for flag, text, p, v in (("--density", f"{args.density:g}", PARAMS["density"], args.density),
+                             ("--resolution", args.resolution, scene_mod.Camera.declaration("resolution"),
+                              (width, height))):
+        try:
+            p.check(v)
+        except ParamError:
+            raise InputError(f"{flag} {text}: each must be in {p.interval()} ({p.doc})") from None
+    limits.check("pixels", width * height, f"--resolution {args.resolution} is")
     frames = parse_frames(args.frames)
     if frames[0] < 1 or frames[-1] > 4:
         raise InputError(f"--frames {args.frames}: the demo's loop has frames 1-4")
+    out.mkdir(parents=True, exist_ok=True)
 
-    steps = tqdm(total=4 + 2 * len(frames), desc="demo", unit="step", bar_format="{desc}: {n}/{total} {bar} {elapsed} {postfix}")
+    steps = tqdm(total=4 + 2 * len(frames), desc="demo", unit="step", disable=None,   # a bar on a terminal only
+                 bar_format="{desc}: {n}/{total} {bar} {elapsed} {postfix}")
     t0 = time.perf_counter()
 
     steps.set_postfix_str("creature")

@@ -9,9 +9,11 @@ class InputError(HairpassError):
     """Bad input: a file that is missing, unreadable or malformed, a bad key or value.
 
     The message names the file (and line where there is one), the problem and, where it can, the fix.
+    ``key``: the TOML key it is about, as a tuple of table names and the key (``("camera", "fov")``;
+    a light's is ``("light", name, key)``), so that a reader of the text can add the key's line.
     """
 
-    def __init__(self, message: str, path=None, line: int | None = None):
+    def __init__(self, message: str, path=None, line: int | None = None, key: tuple | None = None):
         where = ""
         if path is not None:
             where = f"{path}"
@@ -19,8 +21,24 @@ class InputError(HairpassError):
                 where += f":{line}"
             where += ": "
         super().__init__(where + message)
+        self.message = message
         self.path = path
         self.line = line
+        self.key = key
+
+    def at(self, path=None, line: int | None = None) -> "InputError":
+        """The same error placed in ``path`` (where it names none) and at ``line``."""
+        e = type(self)(self.message, self.path if self.path is not None else path,
+                       self.line if self.line is not None else line, self.key)
+        return e
+
+
+class OutputError(HairpassError, OSError):
+    """An output could not be written (a full disk, no permission): the message names the file and
+    says that the file already there, if any, is untouched. Also an OSError, for callers that catch those."""
+
+    def __str__(self):
+        return str(self.args[0]) if self.args else ""
 
 
 class GLUnavailable(HairpassError):

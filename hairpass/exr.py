@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import OpenEXR
 
+from . import limits
 from .errors import InputError
 from .files import atomic_path
 
@@ -104,11 +105,7 @@ def read(path, layers: list[str] | None = None, planar: bool = False) -> Image:
     path = Path(path)
     if not path.is_file():
         raise InputError("no such EXR file", path)
-    try:
-        f = OpenEXR.File(str(path), separate_channels=True, num_threads=THREADS)
-    except Exception as e:
-        raise InputError(f"not a readable EXR file ({e})", path) from e
-    part = f.parts[0]
+    part = _read_part(path)
     chans = part.channels
     groups: dict[str, list[str]] = {}
     for cname in chans:
@@ -130,6 +127,54 @@ def read(path, layers: list[str] | None = None, planar: bool = False) -> Image:
             raise InputError(f"no layer {', '.join(repr(m) for m in missing)} (it has: {have})", path)
     meta = {k: v for k, v in part.header.items()}
     return Image(out, meta)
+
+
+def _read_part(path: Path):
+    """The first part of an EXR file, its pixels read, after its header says what they will cost: a data
+    window within the pixels limit (a small damaged file can declare any size), channels sampled once a
+    pixel; every channel read whole. Anything else is an InputError naming the file."""
+    import OpenEXR
+
+    try:
+        head = OpenEXR.File(str(path), separate_channels=True, header_only=True)
+    except Exception as e:
+        raise InputError(f"not a readable EXR file ({_one_line(e)})", path) from None
+    if not head.parts:
+        raise InputError("an EXR file without an image part", path)
+    h = head.parts[0].header
+    try:
+        (x0, y0), (x1, y1) = (tuple(int(v) for v in c) for c in h["dataWindow"])
+        chans = list(h["channels"])
+    except Exception as e:
+        raise InputError(f"an EXR header without a usable data window or channel list ({_one_line(e)})",
+                         path) from None
+    w, hgt = x1 - x0 + 1, y1 - y0 + 1
+    if w < 1 or hgt < 1:
+        raise InputError(f"its data window ({x0}, {y0}) - ({x1}, {y1}) is empty", path)
+    limits.check("pixels", w * hgt, f"its data window {w}x{hgt} is", path,
+                 fix="check the file (a damaged header can declare any size)")
+    # a render's EXR has ~40 channels: more than 64 pictures' worth of channels counts against the limit
+    limits.check("pixels", w * hgt * len(chans) / 64, f"its {len(chans)} channels of {w}x{hgt} count, at 64 "
+                 "channels a picture, as", path, fix="check the file, or read fewer channels")
+    sub = [c.name for c in chans if getattr(c, "xSampling", 1) != 1 or getattr(c, "ySampling", 1) != 1]
+    if sub:
+        raise InputError(f"channel {sub[0]} is subsampled: hairpass reads channels with one sample a pixel", path)
+    try:
+        f = OpenEXR.File(str(path), separate_channels=True, num_threads=THREADS)
+    except Exception as e:
+        raise InputError(f"not a readable EXR file ({_one_line(e)})", path) from None
+    if not f.parts:
+        raise InputError("cannot read its pixels: the file is truncated or damaged", path)
+    part = f.parts[0]
+    for name, c in part.channels.items():
+        px = getattr(c, "pixels", None)
+        if px is None or tuple(np.shape(px)) != (hgt, w):
+            raise InputError(f"cannot read channel {name}'s pixels whole: the file is truncated or damaged", path)
+    return part
+
+
+def _one_line(e) -> str:
+    return " ".join(str(e).split())[:200]
 
 
 def _order(layer: str, names: list[str]) -> list[str]:

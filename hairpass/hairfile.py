@@ -69,6 +69,8 @@ def read_file(path) -> HairFile:
         data = path.read_bytes()
     except FileNotFoundError:
         raise InputError("no such HAIR file", path) from None
+    except IsADirectoryError:
+        raise InputError("a folder, not a HAIR file", path) from None
     if len(data) < HEADER.size:
         raise InputError(f"{len(data)} bytes: too short for the 128-byte HAIR header", path)
     magic, n_hair, n_point, flags, dseg, dthick, dtrans, r, g, b, info = HEADER.unpack_from(data)
@@ -100,10 +102,40 @@ def read_file(path) -> HairFile:
     colour = take("<f4", 3 * n_point, "colours").reshape(n_point, 3) if flags & COLOURS else None
     if off != len(data):
         raise InputError(f"{len(data) - off} bytes left over after the arrays the header declares", path)
+    _check_values(path, points, thickness, transparency, colour, dthick, dtrans, (r, g, b))
     return HairFile(points=points.astype(np.float32), segments=segments.astype(np.uint16) if segments is not None else None,
                     thickness=thickness, transparency=transparency, colour=colour, default_segments=dseg,
                     default_thickness=dthick, default_transparency=dtrans, default_colour=(r, g, b),
                     info=info.split(b"\0", 1)[0].decode("latin-1"), hair_count=n_hair)
+
+
+def _check_values(path, points, thickness, transparency, colour, dthick, dtrans, dcolour):
+    """NaN/inf points, negative or non-finite thickness, transparency outside [0, 1] and non-finite or
+    negative colours are refused (arrays and the header's defaults), naming the first bad point."""
+    def fail(what, i, v, want):
+        raise InputError(f"{what}{'' if i is None else f' of point {i}'} is {v}: it must be {want}", path)
+
+    finite = np.isfinite
+    if not finite(points).all():
+        i = int(np.flatnonzero(~finite(points).all(axis=1))[0])
+        fail("the position", i, points[i].tolist(), "finite")
+    for what, a, d, ok, want in (
+            ("the thickness", thickness, dthick, lambda x: finite(x) & (x >= 0), "a finite number >= 0"),
+            ("the transparency", transparency, dtrans, lambda x: (x >= 0) & (x <= 1), "in [0, 1]")):
+        if a is None:
+            if not ok(np.float32(d)):
+                fail(f"the default {what[4:]} (header)", None, d, want)
+        elif not ok(a).all():
+            i = int(np.flatnonzero(~ok(a))[0])
+            fail(what, i, float(a[i]), want)
+    if colour is None:
+        if not (finite(np.float32(dcolour)) & (np.float32(dcolour) >= 0)).all():
+            fail("the default colour (header)", None, list(dcolour), "finite and >= 0")
+    else:
+        bad = ~(finite(colour) & (colour >= 0)).all(axis=1)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            fail("the colour", i, colour[i].tolist(), "finite and >= 0")
 
 
 def write_file(path, hf: HairFile):

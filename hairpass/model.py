@@ -10,6 +10,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from .errors import InputError
 from .random import uniform
 
 
@@ -140,6 +141,27 @@ class ControlHairs:
             g = self.guard.bound()
             lo, hi = np.minimum(lo, g[0]), np.maximum(hi, g[1])
         return np.stack([lo, hi]).astype(np.float32)
+
+
+def check_hair_values(h: "Hairs", path=None, what: str = "hair") -> "Hairs":
+    """Refuse hair read from a file (RIB, HAIR, USD) whose geometry is not finite, whose widths are
+    negative or whose opacities leave [0, 1]: an InputError naming the file and the first bad hair."""
+    checks = (("P", "point", "finite", lambda a: ~np.isfinite(a)),
+              ("width", "width", "finite and >= 0", lambda a: ~(np.isfinite(a) & (a >= 0))),
+              ("opacity", "opacity", "in [0, 1]", lambda a: ~((a >= 0) & (a <= 1))),
+              ("colour", "colour", "finite and >= 0", lambda a: ~(np.isfinite(a) & (a >= 0))),
+              ("surface_normal", "surface normal", "finite", lambda a: ~np.isfinite(a)),
+              ("surface_uv", "surface uv", "finite", lambda a: ~np.isfinite(a)),
+              ("rand", "random number", "in [0, 1]", lambda a: ~((a >= 0) & (a <= 1))))
+    for name, label, want, bad_of in checks:
+        a = getattr(h, name)
+        if not len(a):
+            continue
+        bad = bad_of(a).reshape(len(a), -1).any(axis=1)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InputError(f"{what} {i}: {label} {np.asarray(a[i]).tolist()} is not {want}", path)
+    return h
 
 
 @dataclass(frozen=True)

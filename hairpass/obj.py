@@ -22,18 +22,33 @@ import numpy as np
 from .errors import InputError
 from .files import atomic_path
 from .model import Mesh
+from .numtext import strict_float, strict_int
+from .param import FLOAT_MAX
 
 _IGNORED = {"o", "g", "s", "mtllib", "usemtl", "l", "p", "cstype", "deg", "vp", "#"}
 
 
 def _floats(parts, lo, hi, path, lineno, what):
+    """The numbers of one statement: plain decimals, finite and within float32's range (a skin's
+    positions, UVs, normals and colours are float32 from here on)."""
     if not lo <= len(parts) <= hi:
         want = f"{lo}" if lo == hi else f"{lo} to {hi}"
         raise InputError(f"'{what}' needs {want} numbers, found {len(parts)}", path, lineno)
     try:
-        return [float(x) for x in parts]
+        vals = [strict_float(x) for x in parts]
     except ValueError:
-        raise InputError(f"'{what}': not a number in '{' '.join(parts)}'", path, lineno) from None
+        raise InputError(f"'{what}': not a number in '{_cut(' '.join(parts))}'", path, lineno) from None
+    for x, text in zip(vals, parts):
+        if not abs(x) <= FLOAT_MAX:
+            raise InputError(f"'{what}': {_cut(text)} is {'NaN' if x != x else 'infinite or beyond float32'}: "
+                             "every coordinate must be a finite number", path, lineno)
+    return vals
+
+
+def _cut(text: str, most: int = 60) -> str:
+    """``text`` for a one-line message: line breaks escaped, cut to ``most`` characters."""
+    text = str(text).replace("\r", "\\r")
+    return text if len(text) <= most else text[:most - 3] + "..."
 
 
 def face_normals(P: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -69,7 +84,7 @@ def read(path) -> Mesh:
     tris: list[tuple[int, int, int]] = []      # indices into corners
     face_of: list[int] = []
     n_faces = 0
-    for lineno, line in enumerate(text.splitlines(), 1):
+    for lineno, line in enumerate(text.split("\n"), 1):   # lines as editors count them
         parts = line.split()
         if not parts:
             continue
@@ -105,8 +120,8 @@ def read(path) -> Mesh:
         elif key in _IGNORED or key.startswith("#"):
             continue
         else:
-            raise InputError(f"unknown OBJ statement '{key}' (expected v, vt, vn, f, o, g, s, mtllib, usemtl)",
-                             path, lineno)
+            raise InputError(f"unknown OBJ statement '{_cut(key)}' (expected v, vt, vn, f, o, g, s, mtllib, "
+                             "usemtl)", path, lineno)
     if not P:
         raise InputError("no vertices ('v' lines): is this an OBJ file?", path)
     if not tris:
@@ -133,23 +148,35 @@ def read(path) -> Mesh:
                 face=np.asarray(face_of, np.int32), path=str(path)).validate()
 
 
+def check_pose(rest: Mesh, pose: Mesh) -> None:
+    """Refuse a pose that is not the rest model deformed (same vertices in the same order, same faces),
+    naming the pose's file: a frame truncated or re-exported must not be groomed or rendered."""
+    if not rest.same_topology(pose):
+        raise InputError(
+            f"topology mismatch: this frame has {len(pose.P)} vertices and {len(pose.triangles)} triangles, the "
+            f"rest pose '{rest.path or '<rest>'}' has {len(rest.P)} and {len(rest.triangles)} (or other faces): "
+            "a frame must be the rest model deformed, same vertices in the same order (truncated or "
+            "re-exported?)", pose.path or None)
+
+
 def _corner(tok, nv, nvt, nvn, path, lineno):
     fields = tok.split("/")
     if len(fields) > 3 or not fields[0]:
-        raise InputError(f"bad face corner '{tok}': expected v, v/vt, v//vn or v/vt/vn", path, lineno)
+        raise InputError(f"bad face corner '{_cut(tok)}': expected v, v/vt, v//vn or v/vt/vn", path, lineno)
     out = []
     for f, n, what in zip(fields + ["", ""], (nv, nvt, nvn), ("v", "vt", "vn")):
         if f == "":
             out.append(-1)
             continue
         try:
-            i = int(f)
+            i = strict_int(f)
         except ValueError:
-            raise InputError(f"bad face corner '{tok}': '{f}' is not an integer index", path, lineno) from None
+            raise InputError(f"bad face corner '{_cut(tok)}': '{_cut(f)}' is not an integer index", path,
+                             lineno) from None
         j = i - 1 if i > 0 else n + i  # negative: relative to the elements read so far
         if i == 0 or not 0 <= j < n:
-            raise InputError(f"face corner '{tok}': {what} index {i} is out of range (1..{n} or -1..-{n} so far)",
-                             path, lineno)
+            raise InputError(f"face corner '{_cut(tok)}': {what} index {_cut(str(i))} is out of range (1..{n} "
+                             f"or -1..-{n} so far)", path, lineno)
         out.append(j)
     return tuple(out[:3])
 

@@ -25,8 +25,8 @@ from .errors import InputError
 
 # kind -> what a value of it is, as an error or a table says it
 KINDS = {
-    "float": "a number",
-    "int": "an integer",
+    "float": "a finite number",
+    "int": "an integer (64-bit)",
     "bool": "true or false",
     "str": "a string",
     "path": "a file path (a string)",
@@ -50,12 +50,22 @@ class ParamError(ValueError):
         self.reason = reason
 
 
+FLOAT_MAX = 3.4028234663852886e38   # float32's largest: every value may end up in a float32 array
+INT_RANGE = (-(2 ** 63), 2 ** 63 - 1)   # int64's
+
+
 def _real(v) -> bool:
-    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+    """A finite number that float32 holds (a huge integer is not one: ``10**400`` has no float)."""
+    if not isinstance(v, numbers.Real) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(v) and abs(float(v)) <= FLOAT_MAX
+    except OverflowError:
+        return False
 
 
 def _integer(v) -> bool:
-    return isinstance(v, numbers.Integral) and not isinstance(v, bool)
+    return isinstance(v, numbers.Integral) and not isinstance(v, bool) and INT_RANGE[0] <= v <= INT_RANGE[1]
 
 
 def _sequence(v, n: int | None = None) -> bool:
@@ -222,8 +232,8 @@ class Parameters:
             try:
                 value = p.check(getattr(self, p.name))
             except ParamError as e:
-                raise InputError(f"{self._where()} {p.name} = {getattr(self, p.name)!r}: {e.reason}".lstrip()) \
-                    from None
+                raise InputError(f"{self._where()} {p.name} = {short_repr(getattr(self, p.name))}: {e.reason}".lstrip(),
+                                 key=(p.name,)) from None
             object.__setattr__(self, p.name, value)
         self.validate()
         self.finish()
@@ -232,7 +242,8 @@ class Parameters:
         return self.where
 
     def validate(self) -> None:
-        """Checks that span fields; raise InputError naming the keys and the fix."""
+        """Checks that span fields; raise InputError naming the keys and the fix (``key=("name",)``: the
+        key whose line a reader of the file should point at)."""
 
     def finish(self) -> None:
         """Convert canonical values into what the code uses (``object.__setattr__``)."""
@@ -277,7 +288,7 @@ class Parameters:
         except InputError as e:
             if e.path is not None or path is None:
                 raise
-            raise InputError(str(e), path) from None
+            raise e.at(path) from None
 
 
 def read_table(table, params, where: str, path=None) -> dict:
@@ -289,14 +300,21 @@ def read_table(table, params, where: str, path=None) -> dict:
     for key, value in table.items():
         p = decl.get(key)
         if p is None:
-            raise InputError(f"unknown key '{key}' in {where} (known: {', '.join(decl)})", path)
+            raise InputError(f"unknown key '{key}' in {where} (known: {', '.join(decl)})", path, key=(key,))
         try:
             out[key] = p.check(value)
         except ParamError as e:
-            raise InputError(f"{where} {key} = {value!r}: {e.reason}", path) from None
+            raise InputError(f"{where} {key} = {short_repr(value)}: {e.reason}", path, key=(key,)) from None
     for p in params:
         out.setdefault(p.name, p.default)
     return out
+
+
+def short_repr(value, most: int = 80) -> str:
+    """``repr(value)`` cut to ``most`` characters (a message stays one readable line)."""
+    text = repr(value)
+    text = text.replace("\n", "\\n")
+    return text if len(text) <= most else text[:most - 3] + "..."
 
 
 def resolve_paths(values: dict, params, base) -> dict:

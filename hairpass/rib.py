@@ -23,15 +23,17 @@ from __future__ import annotations
 import gzip as gzip_mod
 import io
 import re
+import zlib
 from pathlib import Path
 from typing import BinaryIO, Iterable
 
 import numpy as np
 import orjson
 
+from . import limits
 from .errors import InputError
 from .files import atomic_path
-from .model import Hairs
+from .model import Hairs, check_hair_values
 
 BLOCK = 10000
 DECLARE = (b'Declare "surface_normal" "uniform normal"\n'
@@ -120,7 +122,10 @@ def write(path, hairs: Hairs | Iterable[Hairs], binary: bool = False, gzip: bool
 
 # ---- reading ---------------------------------------------------------------------------------------
 
-_TOKEN = re.compile(rb'\s*(?:#[^\n]*\n?\s*)*(?:"((?:[^"\\]|\\.)*)"|(\[)|(\])|([-+0-9.eE]+)|([A-Za-z_][A-Za-z0-9_]*))')
+# a number starts with a sign, a digit or a point (``Exposure`` is a request, not the number "E")
+_TOKEN = re.compile(rb'\s*(?:#[^\n]*\n?\s*)*(?:"((?:[^"\\]|\\.)*)"|(\[)|(\])|'
+                    rb'([-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)(?![A-Za-z0-9_.])|'
+                    rb'([A-Za-z_][A-Za-z0-9_]*))')
 
 
 class _Lexer:
@@ -170,30 +175,43 @@ class _Lexer:
             return ("req", m.group(5).decode())
         self.error("unexpected ']'")
 
+    def _need(self, n: int, what: str):
+        """The stream must hold ``n`` more bytes after the current token's first byte."""
+        if self.i + 1 + n > len(self.d):
+            self.error(f"the file ends inside a binary {what} ({len(self.d) - self.i - 1} of {n} bytes): truncated")
+
     def _binary(self, c):
         d, i = self.d, self.i
         if 0x80 <= c <= 0x83:
             w = c - 0x80 + 1
+            self._need(w, "integer")
             self.i = i + 1 + w
             return ("num", float(int.from_bytes(d[i + 1:i + 1 + w], "big", signed=True)))
         if 0x90 <= c <= 0x9F:
             n = c - 0x90
+            self._need(n, "string")
             self.i = i + 1 + n
             return ("str", d[i + 1:i + 1 + n].decode("latin-1"))
         if 0xA0 <= c <= 0xA3:
             w = c - 0xA0 + 1
+            self._need(w, "string length")
             n = int.from_bytes(d[i + 1:i + 1 + w], "big")
+            self._need(w + n, "string")
             self.i = i + 1 + w + n
             return ("str", d[i + 1 + w:self.i].decode("latin-1"))
         if c == 0xA4:
+            self._need(4, "float")
             self.i = i + 5
             return ("num", float(np.frombuffer(d, ">f4", 1, i + 1)[0]))
         if c == 0xA5:
+            self._need(8, "double")
             self.i = i + 9
             return ("num", float(np.frombuffer(d, ">f8", 1, i + 1)[0]))
         if 0xC8 <= c <= 0xCB:
             w = c - 0xC8 + 1
+            self._need(w, "float array length")
             n = int.from_bytes(d[i + 1:i + 1 + w], "big")
+            self._need(w + 4 * n, f"array of {n} floats")
             start = i + 1 + w
             self.i = start + 4 * n
             return ("arr", np.frombuffer(d, ">f4", n, start).astype(np.float32))
@@ -210,6 +228,8 @@ class _Lexer:
             k = j
             while k < len(d) and d[k] == 0x83:
                 k += 5
+            if k > len(d):
+                self.error("the file ends inside a binary integer array: truncated")
             rec = np.frombuffer(d, np.uint8, k - j, j).reshape(-1, 5)
             self.i = k
             self._skip_ws()
@@ -224,12 +244,16 @@ class _Lexer:
         self.i = end + 1
         if b'"' in body:
             return [s.decode("latin-1") for s in re.findall(rb'"([^"]*)"', body)]
-        if not body.strip():
+        words = body.split()
+        if not words:
             return np.zeros(0, np.float64)
-        try:
-            return np.array(body.split(), dtype=np.float64)
-        except ValueError:
-            self.error("an array holds something that is not a number")
+        if not all(_NUMBER.fullmatch(w) for w in words):
+            bad = next(w for w in words if not _NUMBER.fullmatch(w))
+            self.error(f"an array holds {bad[:40]!r}, which is not a number")
+        return np.array(words, dtype=np.float64)
+
+
+_NUMBER = re.compile(rb"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
 
 
 def _declared_name(token: str) -> str:
@@ -241,6 +265,7 @@ def parse(data: bytes, path="<rib>") -> Hairs:
     lex = _Lexer(data, path)
     basis = ("bezier", "bezier")
     parts: list[Hairs] = []
+    total = 0
     tok = lex.next()
     while tok[0] != "end":
         kind, val = tok
@@ -255,9 +280,12 @@ def parse(data: bytes, path="<rib>") -> Hairs:
                 lex.error('expected Curves "cubic" [nvertices] "nonperiodic" ...')
             if basis[1] != "bezier":
                 lex.error(f'Curves with basis "{basis[1]}": only "bezier" is read')
-            nvert = np.asarray(nv[1]).astype(np.int64)
-            if len(nvert) and (nvert != 4).any():
+            nvert = nv[1]
+            if not isinstance(nvert, np.ndarray) or (len(nvert) and (nvert != 4).any()):
                 lex.error("only Curves of 4 vertices (one cubic Bezier segment) are read")
+            nvert = nvert.astype(np.int64)
+            total += len(nvert)
+            limits.check("hairs", total, "holds", lex.path, fix="split the hair into several files")
             params = {}
             tok = lex.next()
             while tok[0] == "str":
@@ -267,12 +295,18 @@ def parse(data: bytes, path="<rib>") -> Hairs:
                     value = ("arr", np.array([value[1]]))
                 if value[0] != "arr":
                     lex.error(f'parameter "{name}" has no value array')
+                if not isinstance(value[1], np.ndarray) and name in _NUMERIC:
+                    lex.error(f'parameter "{name}" holds strings; it takes numbers')
                 params[name] = np.asarray(value[1])
                 tok = lex.next()
             parts.append(_hairs_from(params, len(nvert), lex))
             continue
         tok = lex.next()
     return Hairs.concat(parts) if parts else Hairs.empty()
+
+
+_NUMERIC = {"P", "width", "constantwidth", "Cs", "Os", "surface_normal", "surface_u", "surface_v", "hair_rand",
+            "triangle_id"}
 
 
 def _hairs_from(p: dict, n: int, lex) -> Hairs:
@@ -291,16 +325,28 @@ def _hairs_from(p: dict, n: int, lex) -> Hairs:
         lex.error('Curves without "P"')
     width = get("width", 2, ())
     if width is None and "constantwidth" in p:
-        width = np.full((n, 2), float(p["constantwidth"].reshape(-1)[0]))
+        cw = p["constantwidth"].reshape(-1)
+        if cw.size != 1:
+            lex.error(f'"constantwidth" has {cw.size} values; it takes one')
+        width = np.full((n, 2), float(cw[0]))
     cs = get("Cs", 2, (3,))
     os_ = get("Os", 2, (3,))
     u, v = get("surface_u", 1, ()), get("surface_v", 1, ())
     uv = np.stack([u, v], axis=1) if u is not None and v is not None else None
     tid = get("triangle_id", 1, ())
-    return Hairs.from_arrays(P, width=width, colour=cs, opacity=None if os_ is None else os_[:, :, 0],
-                             surface_normal=get("surface_normal", 1, (3,)), surface_uv=uv,
-                             triangle_id=None if tid is None else np.asarray(tid).astype(np.int64),
-                             rand=get("hair_rand", 1, ()))
+    if tid is not None and not (np.isfinite(tid).all() and (np.abs(tid) < 2**62).all() and (tid == np.round(tid)).all()):
+        lex.error('"triangle_id" holds a value that is not an integer')
+    if os_ is not None and not (os_ == os_[:, :, :1]).all():
+        lex.error('"Os" differs between R, G and B: hair opacity is one number per vertex (R = G = B)')
+    with np.errstate(over="ignore", invalid="ignore"):
+        h = Hairs.from_arrays(P, width=width, colour=cs, opacity=None if os_ is None else os_[:, :, 0],
+                              surface_normal=get("surface_normal", 1, (3,)), surface_uv=uv,
+                              triangle_id=None if tid is None else np.asarray(tid).astype(np.int64),
+                              rand=get("hair_rand", 1, ()))
+    try:
+        return check_hair_values(h, lex.path, "curve")
+    except InputError as e:
+        lex.error(e.message)
 
 
 def read_curves(path) -> Hairs:
@@ -310,12 +356,34 @@ def read_curves(path) -> Hairs:
         data = path.read_bytes()
     except FileNotFoundError:
         raise InputError("no such RIB file", path) from None
+    except IsADirectoryError:
+        raise InputError("a folder, not a RIB file", path) from None
     if data[:2] == b"\x1f\x8b":
-        try:
-            data = gzip_mod.decompress(data)
-        except (OSError, EOFError) as e:
-            raise InputError(f"broken gzip stream: {e}", path) from e
+        data = _gunzip(data, path)
     return parse(data, path)
+
+
+def _gunzip(data: bytes, path) -> bytes:
+    """A gzip stream (members one after another) unpacked, within the ``unpacked`` limit."""
+    most = limits.limit("unpacked") or float("inf")
+    out, pos = [], 0
+    size = 0
+    try:
+        while pos < len(data):
+            d = zlib.decompressobj(wbits=31)
+            chunk = d.decompress(data[pos:], int(min(most - size + 1, 2**31 - 1)))
+            size += len(chunk)
+            out.append(chunk)
+            if size > most:
+                limits.check("unpacked", size, "unpacks to more than", path, fix="check the file")
+            if not d.eof:
+                raise InputError("the gzip stream ends early: truncated", path)
+            pos = len(data) - len(d.unused_data)
+            if d.unused_data and d.unused_data[:2] != b"\x1f\x8b":
+                break   # trailing bytes after the last member (gzip itself ignores them too)
+    except zlib.error as e:
+        raise InputError(f"broken gzip stream ({e})", path) from None
+    return b"".join(out)
 
 
 def to_bytes(hairs: Hairs, binary: bool = False, block: int = BLOCK, archive: bool = False) -> bytes:

@@ -13,9 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from . import limits
 from .errors import InputError
 from .files import atomic_path
-from .model import Hairs
+from .model import Hairs, check_hair_values
 
 PRIM = "/hair"
 
@@ -60,36 +61,58 @@ def write(path, hairs: Hairs, prim: str = PRIM, up_axis: str = "Y") -> None:
         del stage
 
 
-def _array(attr, dtype, shape):
+def _array(attr, dtype, shape, path, what):
     v = attr.Get() if attr else None
     if v is None:
         return None
-    return np.asarray(v, dtype).reshape(shape)
+    a = np.asarray(v, dtype)
+    try:
+        return a.reshape(shape)
+    except ValueError:
+        raise InputError(f"{what} has {a.size} values, which do not make {shape}", path) from None
 
 
 def read(path, prim: str | None = None) -> Hairs:
-    """Every 4-vertex cubic Bezier BasisCurves prim of a stage (or just ``prim``) → Hairs."""
-    from pxr import Usd, UsdGeom   # USD takes ~0.6 s to import: only for .usd files
+    """Every 4-vertex cubic Bezier BasisCurves prim of a stage (or just ``prim``) → Hairs.
+
+    Counts and sizes are checked against each other, and the hairs' values like any file's
+    (:func:`hairpass.model.check_hair_values`); USD's own errors become InputErrors naming the file."""
+    from pxr import Tf   # USD takes ~0.6 s to import: only for .usd files
 
     path = Path(path)
     if not path.is_file():
         raise InputError("no such USD file", path)
+    try:
+        return _read(path, prim)
+    except Tf.ErrorException as e:
+        raise InputError(f"USD cannot read it ({' '.join(str(e).split())[:300]})", path) from None
+
+
+def _read(path: Path, prim: str | None) -> Hairs:
+    from pxr import Usd, UsdGeom
+
     stage = Usd.Stage.Open(str(path))
     if stage is None:
         raise InputError("USD could not open this file", path)
     prims = [stage.GetPrimAtPath(prim)] if prim else [p for p in stage.Traverse() if p.IsA(UsdGeom.BasisCurves)]
     parts = []
+    total = 0
     for p in prims:
         c = UsdGeom.BasisCurves(p)
         if not c:
             raise InputError(f"{p.GetPath()} is not a BasisCurves prim", path)
         counts = np.asarray(c.GetCurveVertexCountsAttr().Get() or [], np.int64)
         n = len(counts)
+        total += n
+        limits.check("hairs", total, f"{p.GetPath()}: holds", path, fix="split the hair into several files")
         if (counts != 4).any() or c.GetTypeAttr().Get() != UsdGeom.Tokens.cubic or \
                 c.GetBasisAttr().Get() != UsdGeom.Tokens.bezier:
             raise InputError(f"{p.GetPath()}: only cubic bezier curves of 4 vertices are read "
                              "(convert other curves to 4-CV Bezier first)", path)
-        P = _array(c.GetPointsAttr(), np.float32, (n, 4, 3))
+        where = str(p.GetPath())
+        P = _array(c.GetPointsAttr(), np.float32, (n, 4, 3), path, f"{where}.points")
+        if P is None:
+            raise InputError(f"{where} has no points", path)
         api = UsdGeom.PrimvarsAPI(p)
 
         def pv(name, dtype, per_curve_shape):
@@ -97,20 +120,35 @@ def read(path, prim: str | None = None) -> Hairs:
             if not v or not v.HasValue():
                 return None
             a = np.asarray(v.ComputeFlattened(), dtype)
+            if a.dtype.kind not in "biuf":
+                raise InputError(f"{where} primvars:{name} holds {a.dtype} values, not numbers", path)
             interp = v.GetInterpolation()
-            if interp == UsdGeom.Tokens.constant:
-                a = np.broadcast_to(a.reshape((1,) + per_curve_shape[1:]) if len(per_curve_shape) > 1 and
-                                    per_curve_shape[0] == 2 else a.reshape((1,) + per_curve_shape[-1:]),
-                                    (n,) + per_curve_shape)
-            return np.ascontiguousarray(a).reshape((n,) + per_curve_shape)
+            want = int(np.prod(per_curve_shape))
+            try:
+                if interp == UsdGeom.Tokens.constant:
+                    a = np.broadcast_to(a.reshape((1,) + per_curve_shape[1:]) if len(per_curve_shape) > 1 and
+                                        per_curve_shape[0] == 2 else a.reshape((1,) + per_curve_shape[-1:]),
+                                        (n,) + per_curve_shape)
+                return np.ascontiguousarray(a).reshape((n,) + per_curve_shape)
+            except ValueError:
+                raise InputError(f"{where} primvars:{name} ({interp}) has {a.size} values; {n} curves need "
+                                 f"{n * want}", path) from None
 
-        width = _array(c.GetWidthsAttr(), np.float32, (-1,))
+        width = _array(c.GetWidthsAttr(), np.float32, (-1,), path, f"{where}.widths")
         if width is not None:
             width = np.broadcast_to(width, (n * 2,)) if width.size == 1 else width
+            if width.size != n * 2:
+                raise InputError(f"{where}.widths has {width.size} values; {n} curves need {2 * n} (varying: "
+                                 "root and tip)", path)
             width = width.reshape(n, 2)
         opacity = pv("displayOpacity", np.float32, (2,))
-        parts.append(Hairs.from_arrays(
-            P, width=width, colour=pv("displayColor", np.float32, (2, 3)), opacity=opacity,
-            surface_normal=pv("surface_normal", np.float32, (3,)), surface_uv=pv("st", np.float32, (2,)),
-            triangle_id=pv("triangle_id", np.int64, ()), rand=pv("hair_rand", np.float32, ())))
+        tid = pv("triangle_id", np.float64, ())
+        if tid is not None and not (np.isfinite(tid).all() and (np.abs(tid) < 2**62).all()):
+            raise InputError(f"{where} primvars:triangle_id holds a value that is not a 64-bit integer", path)
+        with np.errstate(over="ignore", invalid="ignore"):
+            hairs = Hairs.from_arrays(
+                P, width=width, colour=pv("displayColor", np.float32, (2, 3)), opacity=opacity,
+                surface_normal=pv("surface_normal", np.float32, (3,)), surface_uv=pv("st", np.float32, (2,)),
+                triangle_id=None if tid is None else tid.astype(np.int64), rand=pv("hair_rand", np.float32, ()))
+        parts.append(check_hair_values(hairs, path, f"{where}: curve"))
     return Hairs.concat(parts)

@@ -75,8 +75,10 @@ def _reach(graph, start: str) -> set[str]:
 
 
 SCENE = sorted(m for m in MODULES if m == "hairpass.scene" or m.startswith("hairpass.scene."))
-# what a section's declaration may stand on: the parameter type, the errors, the EXR's compressions
-SCENE_BASE = {"hairpass.param", "hairpass.errors", "hairpass.exr", "hairpass.files"}
+# what a section's declaration may stand on: the parameter type, the errors, the EXR's compressions, the
+# limits (pixels, texels) and the finding of a key's line in the TOML text
+SCENE_BASE = {"hairpass.param", "hairpass.errors", "hairpass.exr", "hairpass.files", "hairpass.limits",
+              "hairpass.tomltext"}
 
 
 def _scene_problems(graph, modules) -> list[str]:

@@ -26,7 +26,7 @@ def test_preset_over_a_frame_range(tmp_path):
                              "-o", tmp_path / "comp.####.exr", "--frames", "1-3", "--save-graph",
                              tmp_path / "graph.json", "--png", tmp_path / "comp.####.png")
     assert code == 0, err
-    assert "3/3" in err and "frame" in err  # tqdm's progress on stderr
+    assert "3/3" not in err and "it/s" not in err  # stderr is no terminal here: no progress bar in the log
     for f in (1, 2, 3):
         got = exr.read(tmp_path / f"comp.{f:04d}.exr").layers[""]
         np.testing.assert_allclose(got, expected(L[f], LIGHTS), atol=1e-6)
@@ -99,7 +99,6 @@ def test_frames_on_a_local_farm_are_the_serial_frames(tmp_path, monkeypatch):
     code, _, err = run_cli("comp", "--preset", "shake", "-i", "out.####.exr", "-o", "farm.####.exr",
                            "--png", "farm.####.png", "--frames", "1-3", "--workers", "2")
     assert code == 0, err
-    assert "3/3" in err
     for f in (1, 2, 3):
         assert (tmp_path / f"farm.{f:04d}.exr").read_bytes() == (tmp_path / f"serial.{f:04d}.exr").read_bytes()
         assert (tmp_path / f"farm.{f:04d}.png").stat().st_size > 0
@@ -110,3 +109,32 @@ def test_frames_on_a_local_farm_are_the_serial_frames(tmp_path, monkeypatch):
     assert code != 0 and "1 of 3 frames failed: frame 2" in err
     assert (tmp_path / "again.0001.exr").exists() and (tmp_path / "again.0003.exr").exists()
     assert not (tmp_path / "again.0002.exr").exists()
+
+
+def _hairpass(*argv):
+    """``hairpass`` in a process of its own, its stderr a pipe (a farm's log), not a terminal."""
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "hairpass.cli", *map(str, argv)], capture_output=True, text=True)
+    return r.returncode, r.stdout, r.stderr
+
+
+def test_a_log_gets_plain_lines_not_a_bar(tmp_path):
+    _frames(tmp_path, (1, 2))
+    code, _, err = _hairpass("-v", "comp", "--preset", "shake", "-i", tmp_path / "out.####.exr",
+                             "-o", tmp_path / "comp.####.exr", "--frames", "1-2")
+    assert code == 0, err
+    assert "\r" not in err and "%|" not in err
+    assert "frame 1:" in err and "frame 2:" in err and "comp.0002.exr" in err
+    code, _, err = _hairpass("-v", "comp", "--preset", "shake", "-i", tmp_path / "out.0001.exr",
+                             "-o", tmp_path / "still.exr")
+    assert code == 0, err
+    assert "still:" in err and "frame None" not in err
+
+
+def test_a_misspelt_set_node_lists_the_nodes(tmp_path):
+    _frames(tmp_path, (1,))
+    code, _, err = run_cli("comp", "--preset", "shake", "-i", tmp_path / "out.0001.exr", "-o",
+                           tmp_path / "c.exr", "--set", "brite_key.value=1")
+    assert code == 1 and err.count("\n") == 1
+    assert "no node 'brite_key'" in err and "bright_key" in err and "read" in err

@@ -131,9 +131,9 @@ def test_missing_and_dangling_inputs():
 
 def test_wrong_parameter_types_name_the_node():
     g = Graph()
-    with pytest.raises(GraphError, match="node 'b' \\(Brightness\\): parameter 'value' must be a number"):
+    with pytest.raises(GraphError, match="node 'b' \\(Brightness\\): parameter 'value' must be a finite number"):
         g.add("Brightness", "b", value="bright")
-    with pytest.raises(GraphError, match="parameter 'value' must be a number in \\[0.0, inf\\]"):
+    with pytest.raises(GraphError, match="parameter 'value' must be a finite number in \\[0.0, inf\\]"):
         g.add("Brightness", "b2", value=-1.0)
     with pytest.raises(GraphError, match="no parameter 'valeu'"):
         g.add("Brightness", "b3", valeu=1.0)

@@ -64,14 +64,14 @@ def test_every_section_is_a_frozen_checked_value(tmp_path):
 
 @pytest.mark.parametrize("table, match", [
     ({"light": [{"name": "key", "cone_angle": 200.0}]},
-     r"\[\[light\]\] key: cone_angle = 200.0: out of range \[0, 180\]"),
+     r"\[\[light\]\] key: cone_angle = 200.0: out of range \(0, 180\]"),
     ({"light": [{"name": "k y"}]}, "use letters, digits and _ only"),
     ({"light": [{"direction": [0, 0, 0]}]}, r"\[\[light\]\] light1: direction is zero"),
     ({"camera": {"fov": 180}}, r"\[camera\] fov = 180: out of range \(0, 180\)"),
     ({"hair": {"control": "a.xml", "rib": "b.rib"}}, "both control and rib"),
     ({"skin": {"colour": [1, 1, 1]}}, r"\[skin\] needs obj"),
     ({"render": {"layers": ["v", "depth"]}}, r"\[render\] layers = \['v', 'depth'\]: unknown \['depth'\]"),
-    ({"shading": {"ks": "shiny"}}, r"\[shading\] ks = 'shiny': expected a number"),
+    ({"shading": {"ks": "shiny"}}, r"\[shading\] ks = 'shiny': expected a finite number"),
     ({"lights": {}}, r"unknown section \[lights\]"),
 ])
 def test_bad_values_name_the_key_the_constraint_and_the_file(tmp_path, table, match):

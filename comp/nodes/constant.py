@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..graph import Node, Param, register
+from ..graph import Node, Param, check_size, register
 from ..image import Planes, full_box
 from .io import proxy_format
 
@@ -25,6 +25,7 @@ class Constant(Node):
 
     def compute(self, req, inputs):
         fmt = proxy_format((self["width"], self["height"]), req.proxy)
+        check_size(self, *fmt)
         box = full_box(fmt) if req.box is None else req.box
         h, w = box[3] - box[1], box[2] - box[0]
         px = np.array(self["colour"] + (self["alpha"],), np.float32)

@@ -6,7 +6,9 @@ import math
 
 import numpy as np
 
-from ..graph import Node, Param, Request, register
+from hairpass import limits
+
+from ..graph import Node, Param, Request, check_size, register
 from ..image import Planes, full_box, take_box
 from .io import proxy_format, resample
 
@@ -37,6 +39,9 @@ class Blur(Node):
         p = inputs["in"]
         s = self["size"] * req.proxy
         main = p.main
+        taps = 2 * math.ceil(4.0 * s) + 1   # skimage's kernel at truncate=4, along each of the two axes
+        limits.check("filter", float(main.size) * taps * 2, f"{self.where()}a blur of size {self['size']:g} over "
+                     f"{main.shape[2]}x{main.shape[1]} pixels would take", fix="lower the blur's size")
         if s > 0:
             main = gaussian(main, sigma=(0, s, s), mode="constant", cval=0.0, truncate=4.0,
                             preserve_range=True).astype(np.float32)
@@ -74,6 +79,7 @@ class Resize(Node):
     def compute(self, req, inputs):
         p = inputs["in"]
         fmt = self.size(p.format, req.proxy)
+        check_size(self, *fmt)
         box = full_box(fmt) if req.box is None else req.box
         layers = {k: take_box(resample(v, fmt, self["order"]), full_box(fmt), box) for k, v in p.layers.items()}
         return Planes(layers, fmt, box, p.meta)

@@ -13,7 +13,7 @@ import time
 from .. import controlfile, obj
 from ..errors import InputError
 from ..files import frame_path, has_pattern, parse_frames
-from . import groom, load_params
+from . import GUARD_PARAMS, groom, load_params
 from .preview import preview
 
 log = logging.getLogger("hairpass.groom")
@@ -27,7 +27,8 @@ def add_arguments(p):
     p.add_argument("--frame", metavar="ANIM.obj", help="the animated pose of this control file (#### with --frames)")
     p.add_argument("--rest", metavar="REST.obj", help="the rest pose, when SKIN is an animated pose")
     p.add_argument("--frames", metavar="RANGE", help="frames to groom: 1-24, 1-24x2, 7, 1,5,9")
-    p.add_argument("--preview", metavar="out.png", help="a quick picture of the groom (#### with --frames)")
+    p.add_argument("--preview", metavar="out.png", help="a quick picture of the groom (#### with --frames: one "
+                                                        "per frame; a plain name: the first frame's)")
     p.add_argument("--preview-hairs", type=int, metavar="N",
                    help="hairs in the preview (the OTL's visual speed); default: the groom's preview_hairs")
 
@@ -38,6 +39,8 @@ def run(args) -> int:
     frames = parse_frames(args.frames) if args.frames else [None]
     if args.frames and not (args.frame and has_pattern(args.frame)):
         raise InputError("--frames needs --frame with a #### pattern (one animated OBJ per frame)")
+    if args.preview_hairs is not None and args.preview_hairs < 0:
+        raise InputError(f"--preview-hairs {args.preview_hairs}: must be >= 0")
     for frame in frames:
         t0 = time.perf_counter()
         if args.frame:
@@ -49,11 +52,17 @@ def run(args) -> int:
         ch = groom(rest, prm, pose)
         out = frame_path(args.output, frame)
         controlfile.write(out, ch)
-        log.info("%s: %d triangles, %d control hairs, %d guard hairs, %.2fs", out, ch.n_triangles, ch.n_points,
-                 0 if ch.guard is None else len(ch.guard), time.perf_counter() - t0)
-        if args.preview:
+        guards = 0 if ch.guard is None else len(ch.guard)
+        guard_note = (f"{guards:,} guard hairs ([guard] density = {prm.guard['density']:g}"
+                      f"{', the default' if prm.guard['density'] == GUARD_PARAMS['density'].default else ''}; "
+                      "0 for none)") if guards else "no guard hairs"
+        print(f"hairpass: wrote {out}: {ch.n_triangles:,} triangles, {ch.n_points:,} control hairs, {guard_note}; "
+              f"about {float((ch.density.astype(float) * ch.rest_area).sum()):,.0f} hairs at render time", flush=True)
+        log.info("%s: %.2fs", out, time.perf_counter() - t0)
+        if args.preview and (frame == frames[0] or has_pattern(args.preview)):
             n = args.preview_hairs if args.preview_hairs is not None else prm.groom["preview_hairs"]
-            if n < 0:
-                raise InputError(f"--preview-hairs {n}: must be >= 0")
-            preview(frame_path(args.preview, frame), pose, ch, n)
+            target = frame_path(args.preview, frame if has_pattern(args.preview) else None)
+            preview(target, pose, ch, n)
+            print(f"hairpass: wrote {target}: a preview of {n:,} hairs"
+                  + ("" if has_pattern(args.preview) or len(frames) == 1 else f" on frame {frame}"), flush=True)
     return 0

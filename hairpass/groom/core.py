@@ -13,13 +13,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import limits
 from ..errors import InputError
 from ..model import ControlHairs, Hairs, Mesh
 from ..obj import face_normals
 from . import maps
 from .deform import grow
-from .params import GroomParams, MapSpec, load_params
+from .params import PARAMS, GroomParams, MapSpec, load_params
 from ..random import f_r, key, uniform
+from ..obj import check_pose
 
 SHAPE = ("length", "length_random", "bend", "bend_rolloff", "bend_random", "orientation",
          "orientation_random", "twist", "twist_rolloff", "twist_random", "comb_strength")
@@ -75,12 +77,7 @@ def _per_vertex(values: np.ndarray, pv: np.ndarray, n_vertices: int) -> np.ndarr
 
 
 def _check_pose(rest: Mesh, pose: Mesh):
-    if not rest.same_topology(pose):
-        raise InputError(
-            f"topology mismatch: the frame '{pose.path or '<pose>'}' has {len(pose.P)} vertices and "
-            f"{len(pose.triangles)} triangles, the rest pose '{rest.path or '<rest>'}' has {len(rest.P)} and "
-            f"{len(rest.triangles)} (or other faces): a frame must be the rest model deformed, same vertices "
-            "in the same order")
+    check_pose(rest, pose)
 
 
 def _shape(g: dict, get, vertex: np.ndarray, seed: int, streams: str = ""):
@@ -133,7 +130,7 @@ def groom(rest: Mesh, params=None, pose: Mesh | None = None) -> ControlHairs:
 
     def get(name, components=1):
         spec: MapSpec = g[name]
-        vals = maps.evaluate(spec, rest, pv, puv, components, name)
+        vals = maps.check_range(maps.evaluate(spec, rest, pv, puv, components, name), PARAMS[name], spec, rest)
         if name in SHAPE and not spec.constant:
             vals = _per_vertex(vals, pv, V)
         return vals
@@ -191,6 +188,9 @@ def guard_hairs(rest: Mesh, pose: Mesh, prm: GroomParams, Fr=None, Fp=None) -> H
     seed = q["seed"]
     tid = np.arange(len(rest.triangles), dtype=np.int64)
     expect = q["density"] * rest_areas(rest).astype(np.float64)
+    limits.check("hairs", expect.sum(), f"[guard] density = {q['density']:g} over this skin's rest area "
+                 f"({expect.sum() / q['density']:.3g}) would grow", prm.path or rest.path or None,
+                 fix="lower [guard] density (0: no guard hairs)")
     count = np.floor(expect).astype(np.int64) + (uniform(tid + seed, "guard_count") < (expect % 1.0))
     if count.sum() == 0:
         return None

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
-from ..param import Param, ParamError, markdown_table
+from ..param import Param, ParamError, short_repr, markdown_table
+from ..tomltext import key_line
 
 
 P = Param
@@ -101,47 +102,58 @@ class GroomParams:
         return self.groom[name]
 
 
-def _check_value(p: Param, v, path, where):
+def _check_value(p: Param, v, path, where, key):
     try:
         return p.check(v)
     except ParamError as e:
-        raise InputError(f"{where}{p.name} = {v!r}: {e.reason} ({p.doc})", path) from None
+        raise InputError(f"{where}{p.name} = {short_repr(v)}: {e.reason} ({p.doc})", path, key=key) from None
 
 
 _MAP_KEYS = {"value", "texture", "vertex_colour", "file", "channel", "linear"}
 
 
+# a map's keys -> (what the value must be, its test)
+_MAP_TYPES = {"texture": ("a file path (a string)", lambda x: isinstance(x, str)),
+              "file": ("a file path (a string)", lambda x: isinstance(x, str)),
+              "vertex_colour": ("true or false", lambda x: isinstance(x, bool)),
+              "linear": ("true or false", lambda x: isinstance(x, bool)),
+              "channel": ('"luma", "r", "g" or "b"', lambda x: x in ("luma", "r", "g", "b"))}
+
+
 def _parse_table(table: dict, spec: dict[str, Param], path, section: str, base: Path) -> dict:
     if not isinstance(table, dict):
-        raise InputError(f"[{section}] must be a table", path)
+        raise InputError(f"[{section}] must be a table", path, key=(section,))
     for k in table:
         if k not in spec:
-            raise InputError(f"unknown key '{k}' in [{section}] (known: {', '.join(spec)})", path)
+            raise InputError(f"unknown key '{k}' in [{section}] (known: {', '.join(spec)})", path, key=(section, k))
     out = {}
     for name, p in spec.items():
         v = table.get(name, p.default)
         where = f"[{section}] "
+        key = (section, name)
         if isinstance(v, dict):
             if not p.mappable:
-                raise InputError(f"{where}{name} cannot be mapped: give a constant ({p.doc})", path)
+                raise InputError(f"{where}{name} cannot be mapped: give a constant ({p.doc})", path, key=key)
             extra = set(v) - _MAP_KEYS
             if extra:
-                raise InputError(f"{where}{name}: unknown map key(s) {sorted(extra)} (known: {sorted(_MAP_KEYS)})", path)
+                raise InputError(f"{where}{name}: unknown map key(s) {sorted(extra)} (known: {sorted(_MAP_KEYS)})",
+                                 path, key=key)
+            for k, (what, ok) in _MAP_TYPES.items():
+                if k in v and not ok(v[k]):
+                    raise InputError(f"{where}{name}: {k} = {short_repr(v[k])}, expected {what}", path, key=key)
             sources = [k for k in ("texture", "vertex_colour", "file") if v.get(k)]
             if len(sources) > 1:
-                raise InputError(f"{where}{name}: give one of texture, vertex_colour, file (found {sources})", path)
-            channel = v.get("channel", "luma")
-            if channel not in ("luma", "r", "g", "b"):
-                raise InputError(f"{where}{name}: channel = {channel!r}, expected luma, r, g or b", path)
+                raise InputError(f"{where}{name}: give one of texture, vertex_colour, file (found {sources})", path,
+                                 key=key)
             tex = v.get("texture")
             fil = v.get("file")
-            out[name] = MapSpec(value=_check_value(p, v.get("value", p.default), path, where),
+            out[name] = MapSpec(value=_check_value(p, v.get("value", p.default), path, where, key),
                                 texture=(base / tex) if tex else None,
                                 vertex_colour=bool(v.get("vertex_colour", False)),
-                                file=(base / fil) if fil else None, channel=channel,
+                                file=(base / fil) if fil else None, channel=v.get("channel", "luma"),
                                 linear=bool(v.get("linear", False)))
         else:
-            val = _check_value(p, v, path, where)
+            val = _check_value(p, v, path, where, key)
             out[name] = MapSpec(val) if p.mappable else val
     if spec is PARAMS and out["comb_map"]:
         out["comb_map"] = str(base / out["comb_map"])
@@ -164,15 +176,32 @@ def load_params(source=None) -> GroomParams:
         path = str(source)
         base = Path(source).resolve().parent
         try:
-            with open(source, "rb") as f:
-                data = tomllib.load(f)
+            text = Path(source).read_bytes().decode("utf-8")
         except FileNotFoundError:
             raise InputError("no such groom file", path) from None
+        except IsADirectoryError:
+            raise InputError("a folder, not a groom file", path) from None
+        except UnicodeDecodeError as e:
+            raise InputError(f"not UTF-8 text (byte {e.start}): a groom file is TOML, UTF-8", path) from None
+        try:
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise InputError(f"not valid TOML: {e}", path) from None
+        except RecursionError:
+            raise InputError("not valid TOML: nested too deeply", path) from None
+        try:
+            return _parse(data, path, base)
+        except InputError as e:
+            if e.line is None and e.key:
+                raise e.at(path, key_line(text, e.key)) from None
+            raise
+    return _parse(data, path, base)
+
+
+def _parse(data: dict, path: str, base: Path) -> GroomParams:
     for k in data:
         if k not in ("groom", "guard"):
-            raise InputError(f"unknown table [{k}] (a groom file has [groom] and [guard])", path or None)
+            raise InputError(f"unknown table [{k}] (a groom file has [groom] and [guard])", path or None, key=(k,))
     return GroomParams(groom=_parse_table(data.get("groom", {}), PARAMS, path or None, "groom", base),
                        guard=_parse_table(data.get("guard", {}), GUARD_PARAMS, path or None, "guard", base),
                        path=path)

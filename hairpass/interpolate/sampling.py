@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import limits
 from ..errors import InputError
 from ..model import ControlHairs
 from .. import random as rnd
@@ -62,6 +63,8 @@ def counts(ch: ControlHairs, seed: int = 0) -> np.ndarray:
         i = int(np.flatnonzero(bad)[0])
         raise InputError(f"triangle {int(ch.triangle_id[i])}: density {ch.density[i]} × restArea "
                          f"{ch.rest_area[i]} is not a finite number >= 0; fix the groom's density or areas")
+    # the file's reader refused this already (naming the file); here for control hairs made in Python
+    limits.check("hairs", float(e.astype(np.float64).sum()), "would grow")
     whole = np.floor(e)
     u = rnd.unit(rnd.pcg4d(rnd.fold_id(ch.triangle_id), np.uint32(seed & 0xFFFFFFFF), np.uint32(0),
                            np.uint32(rnd.STREAM_COUNT))[0])

@@ -230,7 +230,8 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
                      total_s=t_hair - t0, tiles=tstats.tiles, tiles_redone=tstats.redone,
                      fragments=tstats.fragments, max_tile_fragments=tstats.max_fragments,
                      estimated_fragments=p.estimate.total, capacity=p.capacity, renderer=renderer)
-    log.info("frame %s: %d hairs, %d tiles (%d redone), %d fragments, %.2f s (%s)", frame, len(p.hairs),
+    log.info("%s: %d hairs, %d tiles (%d redone), %d fragments, %.2f s (%s)",
+             "still" if frame is None else f"frame {frame}", len(p.hairs),
              tstats.tiles, tstats.redone, tstats.fragments, t_hair - t0, renderer)
     return exr.Image(layers, meta)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -47,7 +48,27 @@ def scale_opacity(hairs: Hairs, hair: Hair) -> Hairs:
 
 
 def load_skin(scene, frame=None) -> Mesh | None:
-    """The posed skin of ``frame`` (``[skin] obj``), or None when the scene has no ``[skin]``."""
+    """The posed skin of ``frame`` (``[skin] obj``), or None when the scene has no ``[skin]``. A pose
+    whose vertices or faces differ from the rest pose's (``[skin] rest``, a plain file) is refused, as
+    the groom refuses it: a truncated or re-exported frame must not render with part of its faces."""
     if scene.skin is None:
         return None
-    return obj.read(frame_file(scene.skin.obj, frame))
+    path = frame_file(scene.skin.obj, frame)
+    pose = obj.read(path)
+    rest = scene.skin.rest
+    if rest and not has_pattern(rest) and Path(rest).resolve() != Path(path).resolve():
+        obj.check_pose(_rest_mesh(rest), pose)
+    return pose
+
+
+_rests: dict = {}
+
+
+def _rest_mesh(path) -> Mesh:
+    """The rest pose, read once per (file, size, mtime) in a process (every frame of a shot checks against it)."""
+    st = Path(path).stat() if Path(path).is_file() else None
+    k = (str(Path(path).resolve()), st and st.st_size, st and st.st_mtime_ns)
+    if k not in _rests:
+        _rests.clear()
+        _rests[k] = obj.read(path)
+    return _rests[k]

@@ -25,12 +25,14 @@ import dataclasses
 import hashlib
 import json
 import tomllib
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..tomltext import key_line
 from .camera import Camera
 from .hair import Hair
 from .light import Light
@@ -97,18 +99,40 @@ def _light_name(table, i: int) -> str:
     return name if isinstance(name, str) and name else f"light{i + 1}"
 
 
+@contextmanager
+def _keys(*table):
+    """An InputError raised inside has its key (relative to the table) prefixed with the table's path."""
+    try:
+        yield
+    except InputError as e:
+        if e.key is not None and e.key[:len(table)] != table:
+            e.key = table + tuple(e.key)
+        elif e.key is None:
+            e.key = table
+        raise
+
+
 def load(path) -> Scene:
     """Read and validate a scene file."""
     path = Path(path)
     if not path.is_file():
         raise InputError("no such scene file", path)
     try:
-        raw = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"not valid TOML: {e}", path) from e
+        text = path.read_bytes().decode("utf-8")
     except UnicodeDecodeError as e:
-        raise InputError("not a text file", path) from e
-    return from_dict(raw, path)
+        raise InputError(f"not UTF-8 text (byte {e.start}): a scene file is TOML, UTF-8", path) from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"not valid TOML: {e}", path) from None
+    except RecursionError:
+        raise InputError("not valid TOML: nested too deeply", path) from None
+    try:
+        return from_dict(raw, path)
+    except InputError as e:
+        if e.line is None and e.key:
+            raise e.at(path, key_line(text, e.key)) from None
+        raise
 
 
 def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
@@ -118,21 +142,30 @@ def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
     tables: dict = {}
     for name, table in raw.items():
         if name not in SECTIONS:
-            raise InputError(f"unknown section [{name}] (known: {', '.join(SECTIONS)})", path)
+            raise InputError(f"unknown section [{name}] (known: {', '.join(SECTIONS)})", path, key=(name,))
         if name == "light":
             lights = table if isinstance(table, list) else [table]
-            tables[name] = [Light.read_table(t, path, f"[[light]] {_light_name(t, i)}:")
-                            for i, t in enumerate(lights)]
+            tables[name] = []
+            for i, t in enumerate(lights):
+                with _keys("light", i):
+                    tables[name].append(Light.read_table(t, path, f"[[light]] {_light_name(t, i)}:"))
         else:
-            tables[name] = SECTIONS[name].read_table(table, path)
+            with _keys(name):
+                tables[name] = SECTIONS[name].read_table(table, path)
     for name in ALWAYS:
         tables.setdefault(name, SECTIONS[name].read_table({}, path))
-    sections = {name: SECTIONS[name].from_values(t, path, base) for name, t in tables.items() if name != "light"}
+    sections = {}
+    for name, t in tables.items():
+        if name != "light":
+            with _keys(name):
+                sections[name] = SECTIONS[name].from_values(t, path, base)
     lights = []
     for i, t in enumerate(tables.get("light", [])):
-        light = Light.from_values({**t, "name": _light_name(t, i)}, path, base)
+        with _keys("light", i):
+            light = Light.from_values({**t, "name": _light_name(t, i)}, path, base)
         if any(x.name == light.name for x in lights):
-            raise InputError(f"two lights named '{light.name}'", path)
+            raise InputError(f"two lights named '{light.name}': give each [[light]] its own name", path,
+                             key=("light", i, "name"))
         lights.append(light)
     return Scene(lights=tuple(lights), path=str(path), source_hash=_hash(tables),
                  hair=sections.get("hair", Hair()),

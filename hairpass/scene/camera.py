@@ -7,8 +7,11 @@ from typing import ClassVar
 
 import numpy as np
 
+from .. import limits
 from ..errors import InputError
 from ..param import Parameters, param
+
+MAX_SIDE = 16384   # the largest texture side every OpenGL 4.x driver must allow
 
 
 def frozen_array(v) -> np.ndarray:
@@ -33,13 +36,25 @@ class Camera(Parameters):
     up: np.ndarray = param("vec3", (0.0, 1.0, 0.0), "up direction")
     fov: float = param("float", 35.0, "vertical field of view, degrees", lo=0.0, hi=180.0, lo_open=True,
                        hi_open=True)
-    resolution: tuple[int, int] = param("size", (1920, 1080), "width, height in pixels")
-    near: float = param("float", 0.01, "near clipping distance")
-    far: float = param("float", 100.0, "far clipping distance")
+    resolution: tuple[int, int] = param("size", (1920, 1080), "width, height in pixels (at most the pixels "
+                                        "limit, `--max-pixels`)", lo=1, hi=MAX_SIDE)
+    near: float = param("float", 0.01, "near clipping distance", lo=0.0, lo_open=True)
+    far: float = param("float", 100.0, "far clipping distance (> near)", lo=0.0, lo_open=True)
 
     def validate(self):
         if np.allclose(self.position, self.look_at):
-            raise InputError("[camera] position and look_at are the same point")
+            raise InputError("[camera] position and look_at are the same point; move look_at to what the "
+                             "camera sees", key=("look_at",))
+        if not self.far > self.near:
+            raise InputError(f"[camera] far = {self.far:g} is not beyond near = {self.near:g}: far must be "
+                             "greater than near", key=("far",))
+        f = np.subtract(self.look_at, self.position, dtype=np.float64)
+        side = np.cross(f / np.linalg.norm(f), self.up)
+        if not np.linalg.norm(side) > 1e-9 * max(np.linalg.norm(self.up), 1e-300):
+            raise InputError(f"[camera] up = {list(self.up)} is zero or along the view direction (look_at − "
+                             "position): give an up that is not parallel to it", key=("up",))
+        w, h = self.resolution
+        limits.check("pixels", w * h, f"[camera] resolution = [{w}, {h}] is", key=("resolution",))
 
     def finish(self):
         for name in ("position", "look_at", "up"):

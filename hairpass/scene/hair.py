@@ -26,7 +26,7 @@ class Hair(Parameters):
     control: str | None = param("path", None, "control-hair file (`####` pattern for animation), "
                                               "interpolated at render time: exactly the hairs gerrycurl writes")
     rib: str | None = param("path", None, "pre-interpolated Curves (a RIB archive): the cache path")
-    opacity: tuple[float, float] = param("opacity", 1.0, "hair opacity: a number, or [root, tip]")
+    opacity: tuple[float, float] = param("opacity", 1.0, "hair opacity: a number, or [root, tip]", lo=0.0)
     seed: int = param("int", 0, "global seed of the interpolation (0: the control file's own streams)")
     params: bool = param("bool", False, "parameter-space interpolation (gerrycurl --params, §5.4): grow each "
                                         "hair from the groom's parameters and its own randomness; the groom "

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import limits
 from ..errors import InputError
 from ..param import Parameters, param
 from .camera import frozen_array
@@ -27,19 +28,21 @@ class Light(Parameters):
     type: str = param("str", "distant", "a distant light or a spot", choices=("distant", "spot"))
     direction: np.ndarray = param("vec3", (-0.4, -1.0, -0.3), "the direction the light travels")
     position: np.ndarray = param("vec3", (0.0, 5.0, 0.0), "spot: where the light is")
-    cone_angle: float = param("float", 30.0, "spot: full cone angle, degrees", lo=0.0, hi=180.0)
+    cone_angle: float = param("float", 30.0, "spot: full cone angle, degrees", lo=0.0, hi=180.0,
+                              lo_open=True)
     penumbra: float = param("float", 5.0, "spot: soft edge width, degrees (inside the cone)", lo=0.0)
     intensity: float = param("float", 1.0, "scale of the light", lo=0.0)
     colour: np.ndarray = param("colour", (1.0, 1.0, 1.0), "linear RGB", lo=0.0)
     shadow: str = param("str", "deep", "`deep`, `depth` (PCF z-depth), `opacity` (deep opacity map) or `none`",
                         choices=SHADOW_MODES)
-    shadow_resolution: int = param("int", 1024, "shadow map texels per side", lo=8, hi=16384)
+    shadow_resolution: int = param("int", 1024, "shadow map texels per side (its square at most the texels "
+                                                "limit, `--max-texels`)", lo=8, hi=16384)
     shadow_error: float = param("float", 0.01, "deep: compression tolerance ε of V(z); 0 = lossless",
                                 lo=0.0, hi=0.5, hi_open=True)
     shadow_bias: float = param("float", 1.5, "lookup depth bias toward the light, in texels (skin: twice)",
                                lo=0.0)
     shadow_filter: float = param("float", 1.0, "lookup tent radius in texels (1 = bilinear, 0 = nearest texel)",
-                                 lo=0.0)
+                                 lo=0.0, hi=32.0)
     shadow_layer_depth: float = param("float", 0.0, "opacity map: depth D of its 4 layers "
                                                     "(0 = the longest hair's chord)", lo=0.0)
 
@@ -49,8 +52,13 @@ class Light(Parameters):
     def validate(self):
         if self.name is None or not self.name.replace("_", "").isalnum():
             raise InputError(f"[[light]] name = {self.name!r}: use letters, digits and _ only (it names passes)")
-        if np.linalg.norm(self.direction) == 0:
-            raise InputError(f"{self._where()} direction is zero")
+        if not np.linalg.norm(self.direction) > 0:
+            raise InputError(f"{self._where()} direction is zero: give the direction the light travels, "
+                             "e.g. [0, -1, 0]", key=("direction",))
+        if self.shadow != "none":
+            r = self.shadow_resolution
+            limits.check("texels", r * r, f"{self._where()} shadow_resolution = {r} is",
+                         key=("shadow_resolution",))
 
     def finish(self):
         d = np.array(self.direction, np.float64)

@@ -21,7 +21,7 @@ class RenderSettings(Parameters):
 
     min_width: float = param(
         "float", 1.0, "thinnest ribbon drawn, pixels; thinner hair is drawn this wide with its opacity lowered "
-        "by the same factor (coverage kept, as Unreal and TressFX do)", lo=0.0, lo_open=True)
+        "by the same factor (coverage kept, as Unreal and TressFX do)", lo=0.0, hi=64.0, lo_open=True)
     segment_px: float = param("float", 6.0, "target projected length of one tessellated segment, pixels",
                               lo=0.0, lo_open=True)
     max_segments: int = param("int", 16, "most segments per hair", lo=1, hi=32)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ..errors import RenderError
+from ..errors import InputError, RenderError
 from ..scene import load
 from . import farm
 from .cache import MAX_BYTES, HairCache, default_folder
@@ -61,7 +61,12 @@ class ShotResult:
         first = bad[0]
         reason = (first.message.strip().splitlines() or ["no reason given"])[0]  # the full one was printed per frame
         raise RenderError(f"{len(bad)} of {len(self.results)} frames failed: {names} "
-                          f"(frame {first.frame}: {reason})")
+                          f"({_label(first.frame)}: {reason})")
+
+
+def _label(frame) -> str:
+    """``frame 7``, or ``still`` for a render without frames."""
+    return "still" if frame is None else f"frame {frame}"
 
 
 def _cache_arg(cache):
@@ -100,6 +105,9 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
     sources = code_files()
     scene_path = str(Path(scene_path).resolve())
     scene = load(scene_path)  # a bad scene fails here, once, not on every frame
+    if not scene.lights:
+        raise InputError("the scene has no [[light]]: every lit pass (the beauty, diffuse, specular, the skin) "
+                         "would be black; add a [[light]] table (type, direction, intensity)", scene_path)
     output = str(Path(output).resolve())
     frame_list = [None] if frames is None else list(frames)
     output_path(output, frame_list[0])  # a bad pattern fails here too
@@ -117,12 +125,13 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
     def on_done(job, r: FrameResult):
         done[job[1]] = r
         reused = ", ".join(k for k, v in (("hair", r.cached), ("shadow maps", r.shadows_cached)) if v)
-        bar.set_postfix_str(f"frame {r.frame} {r.seconds:.2f}s{f' (cached {reused})' if reused else ''}", refresh=False)
+        name = _label(r.frame)
+        bar.set_postfix_str(f"{name} {r.seconds:.2f}s{f' (cached {reused})' if reused else ''}", refresh=False)
         bar.update(1)
         if not r.ok:
-            bar.write(f"hairpass: frame {r.frame} failed: {r.message}", file=sys.stderr)
+            bar.write(f"hairpass: {name} failed: {r.message}", file=sys.stderr)
         else:
-            log.info("frame %s: %.2fs on %s (%s)%s", r.frame, r.seconds, r.worker, r.renderer,
+            log.info("%s: %.2fs on %s (%s)%s", name, r.seconds, r.worker, r.renderer,
                      f", cached {reused}" if reused else "")
 
     try:
