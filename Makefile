@@ -15,6 +15,14 @@ demo: setup
 test: setup
 	$(PY) -m pytest -q tests
 
+# the fuzz campaign (tests/fuzzlib.py): FUZZ_CASES mutated inputs for every reader from FUZZ_SEED;
+# failing cases are kept in fuzz-findings/, the counts in fuzz-report.json (make test runs 200 a reader)
+.PHONY: fuzz
+FUZZ_CASES ?= 10000
+FUZZ_SEED ?= 18
+fuzz: setup
+	$(PY) tests/fuzzlib.py --cases $(FUZZ_CASES) --seed $(FUZZ_SEED) --save fuzz-findings --report fuzz-report.json
+
 bench: setup
 	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import sys
 
+from hairpass.errors import InputError
 from hairpass.exr import LOSSLESS
 from hairpass.files import parse_frames
 from hairpass.memory import reuse_freed_memory
@@ -61,7 +62,7 @@ def run(args) -> int:
     """The command; an error without a file of its own (a node's) names the graph file."""
     try:
         return _run(args)
-    except GraphError as e:
+    except InputError as e:
         if e.path is None and args.graph:
             raise e.at(args.graph) from None
         raise

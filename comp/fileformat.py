@@ -20,7 +20,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from hairpass.files import write_text
+from hairpass.files import read_input, write_text
 
 from .graph import Graph, GraphError, node_type
 
@@ -113,10 +113,8 @@ def loads(text: str, path=None) -> Graph:
 
 def load(path) -> Graph:
     path = Path(path)
-    if not path.is_file():
-        raise GraphError("no such graph file", path)
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = read_input(path, "graph file").decode("utf-8")
     except UnicodeDecodeError as e:
         raise GraphError(f"not UTF-8 text (byte {e.start}): a graph file is JSON, UTF-8", path) from None
     return loads(text, path)

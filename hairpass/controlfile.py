@@ -39,7 +39,7 @@ from defusedxml.expatreader import DefusedExpatParser
 
 from . import limits
 from .errors import InputError
-from .files import atomic_path
+from .files import atomic_path, input_file
 from .model import ControlHairs, Hairs
 from .npfile import load_npz
 from .numtext import strict_float, strict_int
@@ -161,12 +161,12 @@ def write_compact(path, ch: ControlHairs) -> None:
 
 def read(path) -> ControlHairs:
     """Read a control-hair file, XML or compact (told apart by content)."""
-    path = Path(path)
+    path = input_file(path, "control-hair file")
     try:
         with open(path, "rb") as f:
             head = f.read(4)
-    except FileNotFoundError:
-        raise InputError("no such control-hair file", path) from None
+    except OSError as e:
+        raise InputError(f"cannot read the control-hair file: {e.strerror or e}", path) from None
     if head == b"PK\x03\x04":
         return read_compact(path)
     return read_xml(path)
@@ -427,7 +427,8 @@ def read_xml(path) -> ControlHairs:
         line = r.parser.CurrentLineNumber if r.parser is not None else None
         raise InputError(f"refused: {type(e).__name__} ({e}); a control-hair file has no DTD and no entities "
                          "(a guard against billion-laughs and external-entity attacks)", path, line) from None
-    except (LookupError, UnicodeError) as e:   # encoding="bogus", or bytes that are not in the encoding
+    except (LookupError, UnicodeError, ValueError) as e:   # encoding="bogus" or "utf-16" (expat: "multi-byte
+        # encodings are not supported"), or bytes that are not in the encoding
         line = r.parser.CurrentLineNumber if r.parser is not None else None
         raise InputError(f"cannot decode the text ({' '.join(str(e).split())[:200]}); a control-hair file is "
                          "UTF-8 XML", path, line) from None

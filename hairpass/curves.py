@@ -13,6 +13,7 @@ import importlib
 from pathlib import Path
 
 from .errors import InputError
+from .files import input_file
 from .model import Hairs
 
 # extension -> (module, function)
@@ -40,9 +41,7 @@ def reader(path):
 
 def load(path) -> Hairs:
     """Read hair curves from ``path`` (by extension) as validated :class:`~hairpass.model.Hairs`."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("no such hair curves file", path)
+    path = input_file(path, "hair curves file")
     hairs = reader(path)(path)
     if not isinstance(hairs, Hairs):
         raise TypeError(f"{path}: the reader returned {type(hairs).__name__}, not Hairs")

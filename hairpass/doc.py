@@ -16,6 +16,7 @@ from pathlib import Path
 
 from comp.doc import BEGIN as NODES_BEGIN, END as NODES_END, node_reference
 
+from . import limits
 from .groom.params import GUARD_PARAMS, PARAMS as GROOM_PARAMS, table_markdown as groom_table
 from .interpolate import InterpolateOptions
 from .param import markdown_table
@@ -39,6 +40,7 @@ TABLES = {
     "InterpolateOptions": ("gerrycurl.md", lambda: markdown_table(InterpolateOptions.declared(),
                                                                  ("key", "CLI", "type", "default", "range",
                                                                   "meaning"))),
+    "limits": ("../README.md", limits.markdown_table),
 }
 
 

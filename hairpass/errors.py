@@ -14,6 +14,8 @@ class InputError(HairpassError):
     """
 
     def __init__(self, message: str, path=None, line: int | None = None, key: tuple | None = None):
+        # one line whatever the file held (a value with a line break, a library's long message)
+        message = str(message).replace("\r", "\\r").replace("\n", "\\n")
         where = ""
         if path is not None:
             where = f"{path}"

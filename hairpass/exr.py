@@ -19,7 +19,7 @@ import OpenEXR
 
 from . import limits
 from .errors import InputError
-from .files import atomic_path
+from .files import atomic_path, input_file
 
 # OpenEXR's own default is one thread; (de)compressing ZIP scanlines in parallel halves a 1080p read
 THREADS = os.cpu_count() or 1
@@ -102,9 +102,7 @@ def read(path, layers: list[str] | None = None, planar: bool = False) -> Image:
     ``layers`` restricts to those names ("" is the beauty); ``planar`` stacks each layer (C, H, W)
     instead of (H, W, C) (the compositor's layout). Raises :class:`InputError` naming the file.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("no such EXR file", path)
+    path = input_file(path, "EXR file")
     part = _read_part(path)
     chans = part.channels
     groups: dict[str, list[str]] = {}

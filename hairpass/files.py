@@ -15,6 +15,7 @@ import errno
 import os
 import re
 import socket
+import stat
 import tempfile
 import time
 from contextlib import contextmanager
@@ -191,3 +192,29 @@ def parse_frames(spec: str) -> list[int]:
 
 
 MAX_FRAMES = 1_000_000   # frames one --frames may name (a range like 1-99999999999 would fill the memory)
+
+
+def input_file(path, what: str = "file") -> Path:
+    """``path`` as a Path when it names a file that can be read; else an InputError saying why (missing,
+    a folder, a name too long, no permission) — never an OSError reaching the user."""
+    p = Path(path)
+    try:
+        st = os.stat(p)
+        if not stat.S_ISDIR(st.st_mode) and not os.access(p, os.R_OK):
+            raise PermissionError(errno.EACCES, "permission denied")
+    except FileNotFoundError:
+        raise InputError(f"no such {what}", p) from None
+    except (OSError, ValueError) as e:   # ValueError: a NUL byte in the name
+        raise InputError(f"cannot open the {what}: {getattr(e, 'strerror', None) or e}", p) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"a folder, not a {what}", p)
+    return p
+
+
+def read_input(path, what: str = "file") -> bytes:
+    """The bytes of an input file (:func:`input_file`'s errors, and a read that fails, as InputErrors)."""
+    p = input_file(path, what)
+    try:
+        return p.read_bytes()
+    except OSError as e:
+        raise InputError(f"cannot read the {what}: {e.strerror or e}", p) from None

@@ -20,6 +20,7 @@ import sys
 
 from . import controlfile, limits, rib
 from .errors import HairpassError, InputError
+from .files import input_file
 from .interpolate import iter_interpolate
 from .interpolate.cli import add_mode_arguments, options_from_args
 from .numtext import strict_float
@@ -69,9 +70,7 @@ class _Cache:
         self.ch = None
 
     def get(self, path):
-        if not os.path.isfile(path):
-            raise InputError("no such control-hair file", path)
-        st = os.stat(path)
+        st = os.stat(input_file(path, "control-hair file"))
         key = (os.path.abspath(path), st.st_size, st.st_mtime_ns)
         if key != self.key:
             self.ch, self.key = controlfile.read(path), key
@@ -112,6 +111,8 @@ def run_program(stdin, stdout, base_args, parser=None) -> int:
             if not words:
                 raise HairpassError("the datablock is empty: give the control-hair file's name")
             args = parser.parse_args(["f", words[0], *words[1:]], namespace=argparse.Namespace(**vars(base_args)))
+            if not args.file or args.file.startswith("-"):
+                raise InputError(f"the datablock {block[:60]!r} does not start with the control file's name")
             emit(stdout, cache.get(args.file), args, detail=detail)
         except (HairpassError, OSError) as e:
             failed += 1

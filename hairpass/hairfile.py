@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .files import atomic_path
+from .files import atomic_path, read_input
 from .model import Hairs
 
 MAGIC = b"HAIR"
@@ -65,12 +65,7 @@ class HairFile:
 def read_file(path) -> HairFile:
     """Read a HAIR file exactly as stored; :class:`InputError` names the file and what is wrong."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError("no such HAIR file", path) from None
-    except IsADirectoryError:
-        raise InputError("a folder, not a HAIR file", path) from None
+    data = read_input(path, "HAIR file")
     if len(data) < HEADER.size:
         raise InputError(f"{len(data)} bytes: too short for the 128-byte HAIR header", path)
     magic, n_hair, n_point, flags, dseg, dthick, dtrans, r, g, b, info = HEADER.unpack_from(data)

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import exr
+from . import exr, limits
 from .errors import InputError
-from .files import atomic_path
+from .files import atomic_path, input_file
 
 F = np.float32
 
@@ -34,6 +34,19 @@ def linear_to_srgb(x) -> np.ndarray:
     return np.where(x <= 0.0031308, x * 12.92, 1.055 * np.abs(x) ** (1 / 2.4) - 0.055).astype(F)
 
 
+def _check_size(path: Path, what: str) -> None:
+    """The picture's size from its header (Pillow opens lazily), within the pixels limit before it is
+    decoded: a small damaged file can declare any size."""
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            w, h = im.size
+    except Exception:   # not a format Pillow knows (TIFF variants, ...): the decoder decides
+        return
+    limits.check("pixels", w * h, f"the {what} is {w}x{h} =", path)
+
+
 def read(path, srgb: bool, what: str = "image") -> np.ndarray:
     """A picture file as (H, W, 4) float32 linear RGBA, row 0 at the bottom.
 
@@ -43,9 +56,7 @@ def read(path, srgb: bool, what: str = "image") -> np.ndarray:
     """
     import skimage.io   # ~1 s to import: only when a picture is read
 
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"no such {what}", path)
+    path = input_file(path, what)
     if path.suffix.lower() == ".exr":
         layers = exr.read(path).layers
         img = layers.get("") if "" in layers else next(iter(layers.values()), None)
@@ -53,10 +64,14 @@ def read(path, srgb: bool, what: str = "image") -> np.ndarray:
             raise InputError("the EXR has no channels", path)
         img = np.asarray(img, F)
     else:
+        _check_size(path, what)
         try:
             raw = skimage.io.imread(str(path))
         except Exception as e:
-            raise InputError(f"cannot read the {what} ({e}); use PNG, JPEG, TIFF or EXR", path) from e
+            reason = " ".join(str(e).split())[:200]
+            raise InputError(f"cannot read the {what} ({reason}); use PNG, JPEG, TIFF or EXR", path) from None
+        if raw.dtype.kind not in "buif":
+            raise InputError(f"cannot read the {what}: its pixels are {raw.dtype}", path)
         if np.issubdtype(raw.dtype, np.integer):
             img = raw.astype(F) / F(np.iinfo(raw.dtype).max)
             if srgb:

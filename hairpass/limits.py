@@ -126,5 +126,5 @@ def markdown_table() -> str:
     """The limits as the README's table."""
     rows = ["| limit | default | flag | variable | counts |", "|---|---|---|---|---|"]
     for l in LIMITS.values():
-        rows.append(f"| {l.name} | {l.default:.3g} | `{l.flag}` | `{l.env}` | {l.what} |")
+        rows.append(f"| {l.name} | {int(l.default):,} | `{l.flag}` | `{l.env}` | {l.what} |")
     return "\n".join(rows) + "\n"

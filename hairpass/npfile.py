@@ -19,6 +19,7 @@ from numpy.lib import format as npformat
 
 from . import limits
 from .errors import InputError
+from .files import input_file
 
 
 def _header(f, path, where: str):
@@ -31,7 +32,7 @@ def _header(f, path, where: str):
             shape, fortran, dtype = npformat.read_array_header_2_0(f)
         else:
             raise ValueError(f"format version {version}")
-    except (ValueError, OSError, EOFError, SyntaxError, TypeError, KeyError, UnicodeError) as e:
+    except Exception as e:   # numpy parses the header's dict with ast: any of its errors
         raise InputError(f"{where}not a readable .npy array ({_one_line(e)})", path) from None
     if dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None \
             or dtype.kind not in "biuf":
@@ -62,20 +63,18 @@ def _read(f, path, where: str, available: int | None) -> np.ndarray:
 
 def load_npy(path, what: str = "") -> np.ndarray:
     """The array of a ``.npy`` file (native byte order, a copy)."""
-    path = Path(path)
+    path = input_file(path, f"{what} file" if what else ".npy file")
     try:
         size = path.stat().st_size
         with open(path, "rb") as f:
             return _read(f, path, what, size)
-    except FileNotFoundError:
-        raise InputError(f"no such {what or '.npy'} file", path) from None
-    except IsADirectoryError:
-        raise InputError("a folder, not a .npy file", path) from None
+    except OSError as e:
+        raise InputError(f"cannot read it: {e.strerror or e}", path) from None
 
 
 def load_npz(path) -> dict[str, np.ndarray]:
     """Every array of a ``.npz`` file (stored or deflated members), by name without ``.npy``."""
-    path = Path(path)
+    path = input_file(path)
     out = {}
     try:
         with zipfile.ZipFile(path) as z:
@@ -91,7 +90,5 @@ def load_npz(path) -> dict[str, np.ndarray]:
     except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError, OSError, ValueError,
             RuntimeError, UnicodeError, zlib.error) as e:
         # a damaged member (bad CRC, bad deflate data, a size that lies) surfaces as one of these
-        if isinstance(e, FileNotFoundError):
-            raise InputError("no such file", path) from None
         raise InputError(f"not a readable .npz (zip) file ({_one_line(e)})", path) from None
     return out

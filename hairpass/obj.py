@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .files import atomic_path
+from .files import atomic_path, read_input
 from .model import Mesh
 from .numtext import strict_float, strict_int
 from .param import FLOAT_MAX
@@ -75,10 +75,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 def read(path) -> Mesh:
     """Read an OBJ skin. Vertex order, UV seams and polygon order are kept as in the file."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except FileNotFoundError:
-        raise InputError("no such OBJ file", path) from None
+    text = read_input(path, "OBJ file").decode("utf-8", errors="replace")
     P, C, VT, VN = [], [], [], []
     corners: list[tuple[int, int, int]] = []  # (v, vt, vn) 0-based, -1 = absent
     tris: list[tuple[int, int, int]] = []      # indices into corners

@@ -32,7 +32,7 @@ import orjson
 
 from . import limits
 from .errors import InputError
-from .files import atomic_path
+from .files import atomic_path, read_input
 from .model import Hairs, check_hair_values
 
 BLOCK = 10000
@@ -249,7 +249,7 @@ class _Lexer:
             return np.zeros(0, np.float64)
         if not all(_NUMBER.fullmatch(w) for w in words):
             bad = next(w for w in words if not _NUMBER.fullmatch(w))
-            self.error(f"an array holds {bad[:40]!r}, which is not a number")
+            self.error(f"an array holds {bad[:40].decode('latin-1')!r}, which is not a number")
         return np.array(words, dtype=np.float64)
 
 
@@ -352,12 +352,7 @@ def _hairs_from(p: dict, n: int, lex) -> Hairs:
 def read_curves(path) -> Hairs:
     """Read the hair Curves of a RIB archive (ASCII, binary or gzipped, by content)."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError("no such RIB file", path) from None
-    except IsADirectoryError:
-        raise InputError("a folder, not a RIB file", path) from None
+    data = read_input(path, "RIB file")
     if data[:2] == b"\x1f\x8b":
         data = _gunzip(data, path)
     return parse(data, path)

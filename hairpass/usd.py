@@ -15,7 +15,7 @@ import numpy as np
 
 from . import limits
 from .errors import InputError
-from .files import atomic_path
+from .files import atomic_path, input_file
 from .model import Hairs, check_hair_values
 
 PRIM = "/hair"
@@ -79,13 +79,15 @@ def read(path, prim: str | None = None) -> Hairs:
     (:func:`hairpass.model.check_hair_values`); USD's own errors become InputErrors naming the file."""
     from pxr import Tf   # USD takes ~0.6 s to import: only for .usd files
 
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("no such USD file", path)
+    path = input_file(path, "USD file")
     try:
         return _read(path, prim)
-    except Tf.ErrorException as e:
-        raise InputError(f"USD cannot read it ({' '.join(str(e).split())[:300]})", path) from None
+    except (Tf.ErrorException, UnicodeError, RuntimeError) as e:   # USD's own errors, and names it cannot decode
+        try:
+            why = " ".join(str(e).split())[:300]
+        except UnicodeError:   # USD's message quotes the file's bytes, which are not UTF-8
+            why = "its text is not UTF-8"
+        raise InputError(f"USD cannot read it ({why})", path) from None
 
 
 def _read(path: Path, prim: str | None) -> Hairs:

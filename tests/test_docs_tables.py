@@ -21,6 +21,7 @@ def test_every_declared_parameter_has_a_row(tmp_path):
 def test_a_changed_declaration_or_a_hand_edit_is_caught(tmp_path, monkeypatch):
     docs = tmp_path / "docs"
     shutil.copytree(doc.DOCS, docs)
+    shutil.copy(doc.DOCS.parent / "README.md", tmp_path / "README.md")   # the limits' table is the README's
     assert doc.stale(docs) == []
     page = docs / "render.md"
     text = page.read_text()

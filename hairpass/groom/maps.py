@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import image
 from ..errors import InputError
+from ..files import read_input
 from ..model import Mesh
 from ..npfile import load_npy
 from ..numtext import strict_float
@@ -40,16 +41,12 @@ def _value_file(path: Path, n_vertices: int) -> np.ndarray:
                              f"{n_vertices} of them (shape ({n_vertices},) or ({n_vertices}, 3))", path)
         with np.errstate(over="ignore", invalid="ignore"):
             a = a.astype(np.float32)
-        a = a.reshape(len(a), -1)
+        a = a[:, None] if a.ndim == 1 else a
         first_bad = lambda bad: f"row {int(np.flatnonzero(bad.any(axis=1))[0])}"  # noqa: E731
         line_of = lambda bad: None  # noqa: E731
     else:
         try:
-            text = path.read_bytes().decode("utf-8")
-        except FileNotFoundError:
-            raise InputError("no such per-vertex value file", path) from None
-        except IsADirectoryError:
-            raise InputError("a folder, not a per-vertex value file", path) from None
+            text = read_input(path, "per-vertex value file").decode("utf-8")
         except UnicodeDecodeError as e:
             raise InputError(f"not UTF-8 text (byte {e.start}): one number (or r g b) per line", path) from None
         rows, lines = [], []
@@ -66,7 +63,7 @@ def _value_file(path: Path, n_vertices: int) -> np.ndarray:
                 raise InputError(f"expected {len(rows[0]) if len(rows) > 1 else '1 or 3'} values per line, "
                                  f"found {len(rows[-1])}", path, lineno)
         with np.errstate(over="ignore"):
-            a = np.asarray(rows, np.float32).reshape(len(rows), -1)
+            a = np.asarray(rows, np.float32).reshape(len(rows), len(rows[0]) if rows else 1)
         first_bad = lambda bad: "a value"  # noqa: E731
         line_of = lambda bad: lines[int(np.flatnonzero(bad.any(axis=1))[0])]  # noqa: E731
     if len(a) != n_vertices or a.shape[1] not in (1, 3):

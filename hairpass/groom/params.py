@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
+from ..files import read_input
 from ..param import Param, ParamError, short_repr, markdown_table
 from ..tomltext import key_line
 
@@ -176,11 +177,7 @@ def load_params(source=None) -> GroomParams:
         path = str(source)
         base = Path(source).resolve().parent
         try:
-            text = Path(source).read_bytes().decode("utf-8")
-        except FileNotFoundError:
-            raise InputError("no such groom file", path) from None
-        except IsADirectoryError:
-            raise InputError("a folder, not a groom file", path) from None
+            text = read_input(source, "groom file").decode("utf-8")
         except UnicodeDecodeError as e:
             raise InputError(f"not UTF-8 text (byte {e.start}): a groom file is TOML, UTF-8", path) from None
         try:

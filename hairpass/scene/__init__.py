@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..files import read_input
 from ..tomltext import key_line
 from .camera import Camera
 from .hair import Hair
@@ -115,10 +116,8 @@ def _keys(*table):
 def load(path) -> Scene:
     """Read and validate a scene file."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError("no such scene file", path)
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = read_input(path, "scene file").decode("utf-8")
     except UnicodeDecodeError as e:
         raise InputError(f"not UTF-8 text (byte {e.start}): a scene file is TOML, UTF-8", path) from None
     try:

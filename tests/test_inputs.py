@@ -1,0 +1,504 @@
+"""Issue 18's table, one defect class a test: every reader refuses what it cannot use, in one line naming
+the file (and the line or key), before it allocates; nothing reaches the user as a traceback.
+
+Each test is a case the user's fuzz campaign (or ours, tests/fuzzlib.py) found, made by hand.
+"""
+
+import gzip
+import io
+import json
+import time
+
+import numpy as np
+import pytest
+from test_groom_helpers import grid
+
+from hairpass import controlfile, exr, hairfile, obj, rib, scene, usd
+from hairpass.errors import HairpassError, InputError
+from hairpass.groom import groom, load_params
+from hairpass.interpolate import interpolate, synthetic
+
+
+def one_line(e, *names):
+    """The error's text: one line, naming each of ``names``."""
+    msg = str(e.value)
+    assert "\n" not in msg, msg
+    for n in names:
+        assert str(n) in msg, msg
+    return msg
+
+
+@pytest.fixture
+def small_limits(monkeypatch):
+    """Low limits, so that the tests of them stay quick."""
+    monkeypatch.setenv("HAIRPASS_MAX_HAIRS", "1e6")
+    monkeypatch.setenv("HAIRPASS_MAX_PIXELS", "4e6")
+
+
+def _skin(tmp_path, scale=1.0, extra=""):
+    g = grid(4)
+    P = g.P * scale
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in P.tolist()]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in g.triangles.tolist()]
+    p = tmp_path / "skin.obj"
+    p.write_text("\n".join(lines) + "\n" + extra)
+    return p
+
+
+# ---------------------------------------------------------------------------------------------- OBJ
+
+@pytest.mark.parametrize("line, what", [
+    ("v nan 0 0", "NaN"), ("v 0 inf 0", "infinite"), ("v 1e39 0 0", "beyond float32"),
+    ("vt nan 0", "NaN"), ("vn 0 -inf 1", "infinite"), ("v 0 0 0 nan 0.5 0.5", "NaN"),
+    ("v 2_00.0 0 0", "not a number"), ("v \u0663 0 0", "not a number"), ("f 1 2 \u0663", "not an integer"),
+])
+def test_obj_non_finite_and_odd_numbers_are_refused_with_their_line(tmp_path, line, what):
+    p = tmp_path / "skin.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n" + line + "\nf 1 2 3\n")
+    with pytest.raises(InputError) as e:
+        obj.read(p)
+    one_line(e, "skin.obj:4", what)
+
+
+def test_obj_uv_and_colour_nan_are_blamed_on_the_obj_not_the_output(tmp_path):
+    p = tmp_path / "skin.obj"
+    p.write_text("v 0 0 0 0.1 0.2 0.3\nv 1 0 0 0.1 nan 0.3\nv 0 1 0 0.1 0.2 0.3\nf 1 2 3\n")
+    with pytest.raises(InputError) as e:
+        obj.read(p)
+    one_line(e, "skin.obj:2")
+
+
+def test_huge_coordinates_are_refused_before_the_guard_hairs_are_grown(tmp_path, small_limits):
+    """1e5 coordinates: guard hairs by density x area wanted 224 GiB; 1e8 hung."""
+    for scale in (1e5, 1e8):
+        mesh = obj.read(_skin(tmp_path, scale))
+        t0 = time.perf_counter()
+        with pytest.raises(InputError) as e:
+            groom(mesh)
+        assert time.perf_counter() - t0 < 5
+        one_line(e, "skin.obj", "[guard] density", "--max-hairs")
+
+
+def test_a_pose_of_other_topology_is_refused_naming_it(tmp_path):
+    rest = obj.read(_skin(tmp_path))
+    lines = (tmp_path / "skin.obj").read_text().splitlines()
+    (tmp_path / "pose.obj").write_text("\n".join(lines[:-5]) + "\n")   # truncated at a line boundary
+    with pytest.raises(InputError) as e:
+        groom(rest, pose=obj.read(tmp_path / "pose.obj"))
+    one_line(e, "pose.obj", "topology mismatch", "truncated")
+
+
+# ------------------------------------------------------------------------------------------ groom TOML
+
+def _groom(tmp_path, text):
+    p = tmp_path / "groom.toml"
+    p.write_text(text) if isinstance(text, str) else p.write_bytes(text)
+    return p
+
+
+@pytest.mark.parametrize("text, says", [
+    (b"[groom]\ndensity = 4\xff00.0\n", "not UTF-8"),
+    ("[groom]\nlength = { value = 0.08, texture = true }\n", "texture = True, expected a file path"),
+    ("[groom]\nlength = { value = 0.08, file = 3 }\n", "file = 3, expected a file path"),
+    ("[groom]\nlength = { value = 0.08, vertex_colour = 'yes' }\n", "expected true or false"),
+    ("[groom]\nseed = 1" + "0" * 400 + "\n", "an integer (64-bit)"),
+    ("[groom]\ndensity = 1e300\n", "a finite number"),
+    ("[groom]\nlength = nan\n", "a finite number"),
+    ("[groom]\nroot_colour = [0.1, inf, 0.1]\n", "finite"),
+    ("[groom]\nx = " + "[" * 5000 + "]" * 5000 + "\n", "groom.toml"),
+])
+def test_groom_toml_bad_values_are_one_line(tmp_path, text, says):
+    with pytest.raises(InputError) as e:
+        load_params(_groom(tmp_path, text))
+    one_line(e, "groom.toml", says)
+
+
+def test_groom_key_errors_name_their_line(tmp_path):
+    p = _groom(tmp_path, "# a groom\n[groom]\ndensity = 400.0\n\nlength = -1.0\n[guard]\nbogus = 1\n")
+    with pytest.raises(InputError) as e:
+        load_params(p)
+    one_line(e, "groom.toml:5", "[groom] length")
+    p = _groom(tmp_path, "[groom]\ndensity = 1.0\n[guard]\n\nbogus = 1\n")
+    with pytest.raises(InputError) as e:
+        load_params(p)
+    one_line(e, "groom.toml:5", "unknown key 'bogus'")
+
+
+@pytest.mark.parametrize("array, says", [
+    (np.array([{"a": 1}] * 16, dtype=object), "only plain numbers"),
+    (np.zeros(0, np.float32), "expected one value"),
+    (np.float32(3.0), "0-D"),
+    (np.array(["a"] * 16), "only plain numbers"),
+    (np.full(16, np.nan, np.float32), "NaN"),
+    (np.zeros((16, 2, 2), np.float32), "3-D"),
+    (np.full(16, -1.0, np.float32), "outside"),
+])
+def test_groom_npy_maps_are_checked(tmp_path, array, says):
+    np.save(tmp_path / "len.npy", array, allow_pickle=True)
+    prm = load_params(_groom(tmp_path, "[groom]\nlength = { value = 0.08, file = 'len.npy' }\n"))
+    with pytest.raises(InputError) as e:
+        groom(grid(4), prm)
+    one_line(e, "len.npy", says)
+
+
+def test_a_npy_header_that_lies_allocates_nothing(tmp_path):
+    np.save(tmp_path / "len.npy", np.ones(16, np.float32))
+    data = (tmp_path / "len.npy").read_bytes().replace(b"(16,)", b"(999999999999,)")
+    (tmp_path / "len.npy").write_bytes(data)
+    prm = load_params(_groom(tmp_path, "[groom]\nlength = { value = 0.08, file = 'len.npy' }\n"))
+    with pytest.raises(InputError) as e:
+        groom(grid(4), prm)
+    one_line(e, "len.npy", "truncated or damaged")
+
+
+def test_a_huge_guard_density_is_refused_with_the_figure(tmp_path, small_limits):
+    prm = load_params(_groom(tmp_path, "[guard]\ndensity = 1e30\n"))
+    with pytest.raises(InputError) as e:
+        groom(grid(4), prm)
+    one_line(e, "groom.toml", "would grow 1e+30 hairs", "over the limit of 1e+06", "--max-hairs",
+             "HAIRPASS_MAX_HAIRS")
+
+
+# --------------------------------------------------------------------------------------- control file
+
+@pytest.fixture
+def xml(tmp_path):
+    ch = synthetic.from_mesh(grid(3).P, grid(3).triangles, density=50.0)
+    p = tmp_path / "c.xml"
+    controlfile.write(p, ch)
+    return p
+
+
+@pytest.mark.parametrize("old, new, says", [
+    (b'encoding="UTF-8"', b'encoding="bogus"', "cannot decode"),
+    (b'encoding="UTF-8"', b'encoding="utf-16"', "c.xml:1"),
+    (b'density="50.0"', b'density="2_00.0"', "not a number"),
+    (b'density="50.0"', b'density="\xd9\xa3"', "not a number"),
+    (b'vertex="0"', b'vertex="99999999999999999999"', "out of the 64-bit"),
+    (b'<triangle id="0"', b'<triangle id="1' + b"0" * 30 + b'"', "out of the 64-bit"),
+    (b'<point id="1" ', b'<point id="99999999999999999999" ', "not an integer"),
+    (b'density="50.0"', b'density="3e38"', "would grow"),
+])
+def test_control_file_odd_text_is_refused(xml, small_limits, old, new, says):
+    data = xml.read_bytes()
+    assert old in data
+    xml.write_bytes(data.replace(old, new))   # every copy of a point the same
+    with pytest.raises(InputError) as e:
+        controlfile.read(xml)
+    one_line(e, xml.name, says)
+
+
+def test_a_small_file_that_would_grow_too_many_hairs_is_refused_at_once(tmp_path, small_limits):
+    """44 KB with restArea = 1e5 ran 52 s, 2.8 GiB, and segfaulted under 4 GiB in the kernel."""
+    ch = synthetic.from_mesh(grid(8).P, grid(8).triangles, density=400.0)
+    p = tmp_path / "c.xml"
+    controlfile.write(p, ch)
+    text = p.read_text()
+    import re
+    p.write_text(re.sub(r'restArea="[^"]*"', 'restArea="1e5"', text))
+    t0 = time.perf_counter()
+    with pytest.raises(InputError) as e:
+        controlfile.read(p)
+    assert time.perf_counter() - t0 < 5
+    msg = one_line(e, "c.xml:", "would grow", "hairs, over the limit of 1e+06", "--max-hairs")
+    assert "density 400 × restArea 100000" in msg
+
+
+def test_the_compact_form_is_checked_too(tmp_path, small_limits):
+    ch = synthetic.from_mesh(grid(3).P, grid(3).triangles, density=50.0)
+    import dataclasses
+    big = dataclasses.replace(ch, rest_area=np.full_like(ch.rest_area, 1e6))
+    p = tmp_path / "c.hpc"
+    controlfile.write(p, big)
+    with pytest.raises(InputError) as e:
+        controlfile.read(p)
+    one_line(e, "c.hpc", "would grow")
+    # a zip member whose array header declares more than it holds
+    controlfile.write(p, ch)
+    data = p.read_bytes().replace(b"'shape': (8,)", b"'shape': (999999999,)", 1)
+    p.write_bytes(data)
+    with pytest.raises(InputError) as e:
+        controlfile.read(p)
+    one_line(e, "c.hpc")
+
+
+def test_interpolation_of_control_hairs_made_in_python_is_bounded(small_limits):
+    ch = synthetic.from_mesh(grid(3).P, grid(3).triangles, density=1e12)
+    with pytest.raises(InputError, match="would grow"):
+        interpolate(ch)
+
+
+# ----------------------------------------------------------------------------------------- scene TOML
+
+SCENE = """\
+[camera]
+position = [0.0, 0.5, 4.0]
+look_at = [0.0, 0.3, 0.0]
+fov = 35.0
+resolution = [64, 48]
+
+[[light]]
+name = "key"
+direction = [-0.4, -1.0, -0.3]
+intensity = 1.0
+"""
+
+
+@pytest.mark.parametrize("old, new, key_line, says", [
+    ("fov = 35.0", "fov = 1" + "0" * 400, 4, "fov"),
+    ("fov = 35.0", "fov = 35.0\nnear = 1.0\nfar = 1.0", 6, "far must be greater than near"),
+    ("fov = 35.0", "fov = 35.0\nnear = 0.0", 5, "near = 0.0: out of range (0, ∞)"),
+    ("fov = 35.0", "fov = 35.0\nnear = -1.0", 5, "near"),
+    ("fov = 35.0", "fov = 35.0\nnear = 2.0\nfar = 1.0", 6, "far = 1 is not beyond near = 2"),
+    ("intensity = 1.0", "intensity = -1.0", 10, "intensity = -1.0: out of range [0, ∞)"),
+    ("intensity = 1.0", "intensity = 1.0\ntype = 'spot'\ncone_angle = 0.0", 12, "cone_angle = 0.0"),
+    ("resolution = [64, 48]", "resolution = [65536, 65536]", 5, "resolution"),
+    ("resolution = [64, 48]", "resolution = [16384, 16384]", 5, "over the limit"),
+    ("intensity = 1.0", "intensity = 1.0\nshadow_resolution = 16384", 11, "--max-texels"),
+    ("fov = 35.0", "fov = 35.0\nup = [0.0, 0.0, 0.0]", 5, "up"),
+])
+def test_scene_values_out_of_range_name_their_line(tmp_path, old, new, key_line, says):
+    p = tmp_path / "scene.toml"
+    p.write_text(SCENE.replace(old, new))
+    with pytest.raises(InputError) as e:
+        scene.load(p)
+    one_line(e, f"scene.toml:{key_line}", says)
+
+
+def test_a_huge_min_width_is_refused_not_made_nan(tmp_path):
+    p = tmp_path / "scene.toml"
+    p.write_text(SCENE + "\n[render]\nmin_width = 1e30\n")
+    with pytest.raises(InputError) as e:
+        scene.load(p)
+    one_line(e, "scene.toml:13", "min_width")
+
+
+def test_a_scene_without_lights_is_refused_by_render(tmp_path):
+    from hairpass import shots
+
+    p = tmp_path / "scene.toml"
+    p.write_text(SCENE.split("[[light]]")[0])
+    assert scene.load(p).lights == ()        # a scene without lights is a valid value ...
+    with pytest.raises(InputError) as e:     # ... that nobody renders
+        shots.render_shot(p, tmp_path / "out.exr", cache=False, progress=False)
+    one_line(e, "scene.toml", "no [[light]]")
+
+
+# --------------------------------------------------------------------------------------- comp graph
+
+def _graph(tmp_path, doc):
+    p = tmp_path / "graph.json"
+    p.write_bytes(doc if isinstance(doc, bytes) else json.dumps(doc).encode())
+    return p
+
+
+def _comp(p, tmp_path):
+    from comp import cli as comp_cli
+    from hairpass.cli import build_parser
+
+    args = build_parser("comp").parse_args(["comp", str(p), "-o", str(tmp_path / "o.exr"), "--no-progress"])
+    return comp_cli.run(args)
+
+
+CONST = {"name": "c", "type": "Constant", "params": {"width": 16, "height": 8}, "inputs": {}}
+
+
+@pytest.mark.parametrize("doc, says", [
+    (b'{"hairpass_comp": 1, "nodes": [\xff]}', "not UTF-8"),
+    (b'{"hairpass_comp": 1, "nodes": ' + b"[" * 10000 + b"]" * 10000 + b"}", "nested too deeply"),
+    ({"hairpass_comp": 1, "nodes": []}, "no nodes"),
+    ({"hairpass_comp": 1, "nodes": [dict(CONST, params={"name": "x"})]}, "no parameter 'name'"),
+    ({"hairpass_comp": 1, "nodes": [dict(CONST, params={"self": 1})]}, "no parameter 'self'"),
+    ({"hairpass_comp": 1, "nodes": [dict(CONST, params={"width": 10 ** 6, "height": 10 ** 6})]}, "over the limit"),
+    ({"hairpass_comp": 1, "nodes": [CONST, {"name": "b", "type": "Blur", "params": {"size": 1e7},
+                                            "inputs": {"in": "c"}}]}, "--max-filter"),
+    ({"hairpass_comp": 1, "nodes": [CONST, {"name": "k", "type": "Crop", "params": {"box": [0, 0, 10 ** 7, 10 ** 7]},
+                                            "inputs": {"in": "c"}}]}, "over the limit"),
+    ({"hairpass_comp": 1, "nodes": [CONST, {"name": "r", "type": "Resize", "params": {"width": 10 ** 6, "height": 10 ** 5},
+                                            "inputs": {"in": "c"}}]}, "over the limit"),
+])
+def test_comp_graph_files_fail_cleanly(tmp_path, small_limits, doc, says):
+    p = _graph(tmp_path, doc)
+    t0 = time.perf_counter()
+    with pytest.raises(InputError) as e:
+        _comp(p, tmp_path)
+    assert time.perf_counter() - t0 < 10
+    one_line(e, "graph.json", says)
+
+
+def test_a_graph_without_output_uses_its_last_node(tmp_path):
+    p = _graph(tmp_path, {"hairpass_comp": 1, "nodes": [CONST]})
+    assert _comp(p, tmp_path) == 0 and (tmp_path / "o.exr").is_file()
+
+
+def test_a_chain_of_10000_nodes_is_refused_not_a_recursion_error(tmp_path):
+    nodes = [CONST] + [{"name": f"g{i}", "type": "Grade", "params": {}, "inputs": {"in": "c" if i == 0 else f"g{i - 1}"}}
+                       for i in range(10000)]
+    p = _graph(tmp_path, {"hairpass_comp": 1, "nodes": nodes})
+    with pytest.raises(InputError) as e:
+        _comp(p, tmp_path)
+    one_line(e, "graph.json", "longer than 200 nodes")
+
+
+# ------------------------------------------------------------------------------------------------ RIB
+
+@pytest.fixture
+def hairs():
+    g = grid(3)
+    return interpolate(synthetic.from_mesh(g.P, g.triangles, density=200.0)).take(slice(0, 20))
+
+
+def test_requests_starting_with_e_are_read_past(tmp_path, hairs):
+    p = tmp_path / "a.rib"
+    rib.write(p, hairs)
+    p.write_bytes(b'Exposure 1.0 2.2\nErrorHandler "print"\nExterior "x"\n' + p.read_bytes())
+    assert len(rib.read_curves(p)) == len(hairs)
+
+
+@pytest.mark.parametrize("cut", [0.3, 0.7, 0.95])
+def test_truncated_binary_rib_names_the_file(tmp_path, hairs, cut):
+    p = tmp_path / "b.rib"
+    rib.write(p, hairs, binary=True)
+    data = p.read_bytes()
+    p.write_bytes(data[:int(len(data) * cut)])
+    with pytest.raises(InputError) as e:
+        rib.read_curves(p)
+    one_line(e, "b.rib")
+
+
+def test_bad_gzip_and_gzip_bombs(tmp_path, hairs, monkeypatch):
+    p = tmp_path / "c.rib.gz"
+    rib.write(p, hairs)
+    data = bytearray(p.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    p.write_bytes(bytes(data))
+    with pytest.raises(InputError) as e:
+        rib.read_curves(p)
+    one_line(e, "c.rib.gz")
+    p.write_bytes(gzip.compress(b" " * (50 << 20)))   # 50 KB that unpack to 50 MB
+    monkeypatch.setenv("HAIRPASS_MAX_UNPACKED", str(10 << 20))
+    with pytest.raises(InputError) as e:
+        rib.read_curves(p)
+    one_line(e, "c.rib.gz", "--max-unpacked")
+
+
+@pytest.mark.parametrize("param, values, says", [
+    ("P", "1e39", "point"), ("P", "nan", "not a number"), ("width", "-0.01", "width"),
+    ("Os", "1.5 1.5 1.5", "opacity"), ("width", "1e39", "width"), ("Cs", "-1", "colour"),
+])
+def test_rib_non_finite_or_negative_values_are_refused(tmp_path, param, values, says):
+    body = {"P": " ".join(["0"] * 12), "width": "0.01 0.01", "Cs": "1 1 1 1 1 1", "Os": "1 1 1 1 1 1"}
+    body[param] = " ".join(values.split() + body[param].split()[len(values.split()):])
+    text = 'Curves "cubic" [4] "nonperiodic" ' + " ".join(f'"{k}" [{v}]' for k, v in body.items())
+    p = tmp_path / "d.rib"
+    p.write_text(text + "\n")
+    with pytest.raises(InputError) as e:
+        rib.read_curves(p)
+    one_line(e, "d.rib:", says)
+
+
+# ----------------------------------------------------------------------------------------------- HAIR
+
+@pytest.mark.parametrize("field, value, says", [
+    ("points", np.nan, "position"), ("thickness", -1.0, "thickness"), ("thickness", np.inf, "thickness"),
+    ("transparency", np.nan, "transparency"), ("transparency", 2.0, "transparency"),
+    ("colour", np.nan, "colour"),
+])
+def test_hair_files_with_nan_or_negative_values_are_refused(tmp_path, hairs, field, value, says):
+    import dataclasses
+    hf = hairfile.from_hairs(hairs, segments=2)
+    a = getattr(hf, field).copy()
+    a.reshape(-1)[5] = value
+    hairfile.write_file(tmp_path / "h.hair", dataclasses.replace(hf, **{field: a}))
+    with pytest.raises(InputError) as e:
+        hairfile.read(tmp_path / "h.hair")
+    one_line(e, "h.hair", says)
+
+
+# ------------------------------------------------------------------------------------------------ USD
+
+def test_usd_with_nan_points_or_mismatched_counts_is_refused(tmp_path, hairs):
+    p = tmp_path / "h.usda"
+    usd.write(p, hairs)
+    text = p.read_text()
+    import re
+    p.write_text(re.sub(r"point3f\[\] points = \[\(([^,]*),", r"point3f[] points = [(nan,", text, count=1))
+    with pytest.raises(InputError) as e:
+        usd.read(p)
+    one_line(e, "h.usda", "point")
+    p.write_text(text.replace("int[] curveVertexCounts = [4, ", "int[] curveVertexCounts = [4, 4, 4, ", 1))
+    with pytest.raises(InputError) as e:
+        usd.read(p)
+    one_line(e, "h.usda")
+
+
+# ------------------------------------------------------------------------------------------ EXR in comp
+
+def test_truncated_exrs_and_huge_data_windows_are_input_errors(tmp_path, small_limits):
+    layers = {"": np.random.default_rng(0).random((24, 32, 4), np.float32)}
+    p = tmp_path / "a.exr"
+    exr.write(p, layers)
+    data = p.read_bytes()
+    for n in (100, len(data) // 2, len(data) - 8):
+        p.write_bytes(data[:n])
+        with pytest.raises(InputError) as e:
+            exr.read(p)
+        one_line(e, "a.exr")
+    # the data window's max corner, (31, 23), made (30000, 30000): a 3.6 GB picture in a 13 KB file
+    import struct
+    i = data.index(b"dataWindow")
+    j = i + len(b"dataWindow\x00box2i\x00") + 4 + 8
+    p.write_bytes(data[:j] + struct.pack("<ii", 30000, 30000) + data[j + 8:])
+    with pytest.raises(InputError) as e:
+        exr.read(p)
+    one_line(e, "a.exr", "data window 30001x30001", "over the limit")
+
+
+# -------------------------------------------------------------------------------------------- gerrycurl
+
+def test_runprogram_help_in_a_datablock_never_reaches_the_rib_stream(tmp_path, capsys):
+    from hairpass import gerrycurl
+
+    g = grid(3)
+    controlfile.write(tmp_path / "c.xml", synthetic.from_mesh(g.P, g.triangles, density=20.0))
+    base = gerrycurl._parser().parse_args([])
+    out = io.BytesIO()
+    lines = [f"1 {tmp_path / 'c.xml'} -h", f"1 {tmp_path / 'c.xml'} --help", "1 -h", "nan c.xml",
+             f"1 {tmp_path / 'c.xml'} --hairs 4", f"1 {tmp_path / 'c.xml'}"]
+    failed = gerrycurl.run_program(io.BytesIO("\n".join(lines).encode()), out, base)
+    answers = out.getvalue().split(b"\377")
+    assert failed == 5 and len(answers) == 7 and answers[-1] == b""
+    assert all(a == b"AttributeBegin\nAttributeEnd\n" for a in answers[:5])
+    assert b"usage" not in out.getvalue() and b"Curves" in answers[5]
+    err = capsys.readouterr().err
+    assert err.count("gerrycurl: error:") == 5 and "no help in a datablock" not in out.getvalue().decode("latin-1")
+
+
+# ----------------------------------------------------------------------------------------- whole renders
+
+def test_a_frame_whose_input_is_bad_fails_naming_that_file(tmp_path):
+    from hairpass import shots
+
+    g = grid(3)
+    controlfile.write(tmp_path / "c.xml", synthetic.from_mesh(g.P, g.triangles, density=20.0))
+    text = (tmp_path / "c.xml").read_text()
+    (tmp_path / "c.xml").write_text(text.replace('density="20.0"', 'density="nan"', 1))
+    (tmp_path / "scene.toml").write_text(SCENE + '\n[hair]\ncontrol = "c.xml"\n')
+    res = shots.render_shot(tmp_path / "scene.toml", tmp_path / "out.exr", cache=False, progress=False)
+    assert not res.ok
+    msg = res.failed[0].message
+    assert "c.xml:" in msg and "\n" not in msg and "Error:" not in msg.split(":", 1)[0]
+    with pytest.raises(HairpassError, match="still"):
+        res.raise_for_failures()
+
+
+def test_render_refuses_a_pose_whose_topology_differs_from_the_rest(tmp_path):
+    """A skin truncated at a line boundary rendered with 658 of 5,856 faces and no error."""
+    from hairpass import shots
+
+    _skin(tmp_path)
+    lines = (tmp_path / "skin.obj").read_text().splitlines()
+    (tmp_path / "pose.0001.obj").write_text("\n".join(lines[:-6]) + "\n")
+    (tmp_path / "scene.toml").write_text(SCENE + '\n[skin]\nobj = "pose.####.obj"\nrest = "skin.obj"\n')
+    res = shots.render_shot(tmp_path / "scene.toml", tmp_path / "out.####.exr", [1], cache=False, progress=False)
+    assert not res.ok and "pose.0001.obj" in res.failed[0].message and "topology" in res.failed[0].message
