@@ -131,12 +131,7 @@ def _read_part(path: Path):
     """The first part of an EXR file, its pixels read, after its header says what they will cost: a data
     window within the pixels limit (a small damaged file can declare any size), channels sampled once a
     pixel; every channel read whole. Anything else is an InputError naming the file."""
-    import OpenEXR
-
-    try:
-        head = OpenEXR.File(str(path), separate_channels=True, header_only=True)
-    except Exception as e:
-        raise InputError(f"not a readable EXR file ({_one_line(e)})", path) from None
+    head = _open(path, header_only=True)
     if not head.parts:
         raise InputError("an EXR file without an image part", path)
     h = head.parts[0].header
@@ -157,10 +152,7 @@ def _read_part(path: Path):
     sub = [c.name for c in chans if getattr(c, "xSampling", 1) != 1 or getattr(c, "ySampling", 1) != 1]
     if sub:
         raise InputError(f"channel {sub[0]} is subsampled: hairpass reads channels with one sample a pixel", path)
-    try:
-        f = OpenEXR.File(str(path), separate_channels=True, num_threads=THREADS)
-    except Exception as e:
-        raise InputError(f"not a readable EXR file ({_one_line(e)})", path) from None
+    f = _open(path, num_threads=THREADS)
     if not f.parts:
         raise InputError("cannot read its pixels: the file is truncated or damaged", path)
     part = f.parts[0]
@@ -169,6 +161,16 @@ def _read_part(path: Path):
         if px is None or tuple(np.shape(px)) != (hgt, w):
             raise InputError(f"cannot read channel {name}'s pixels whole: the file is truncated or damaged", path)
     return part
+
+
+def _open(path: Path, **kw):
+    """``OpenEXR.File`` of ``path``, channels separate; the library's errors as an InputError."""
+    import OpenEXR
+
+    try:
+        return OpenEXR.File(str(path), separate_channels=True, **kw)
+    except Exception as e:
+        raise InputError(f"not a readable EXR file ({_one_line(e)})", path) from None
 
 
 def _one_line(e) -> str:

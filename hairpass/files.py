@@ -52,7 +52,21 @@ def atomic_path(path, suffix: str | None = None):
             pass
         if isinstance(e, OSError) and not isinstance(e, HairpassError):
             raise _output_error(path, e) from e
+        code = _native_os_error(e)
+        if code:   # a native writer (OpenEXR, USD) says "No space left on device" as a RuntimeError
+            raise _output_error(path, OSError(code, os.strerror(code))) from e
         raise
+
+
+def _native_os_error(e: BaseException) -> int:
+    """The errno a library's RuntimeError quotes (its strerror text), or 0."""
+    if not isinstance(e, RuntimeError):
+        return 0
+    text = str(e)
+    for code in (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EIO):
+        if os.strerror(code) in text:
+            return code
+    return 0
 
 
 def _output_error(path: Path, e: OSError) -> OutputError:

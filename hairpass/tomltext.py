@@ -1,6 +1,7 @@
-"""Where a key is in a TOML file's text: tomllib gives line numbers for syntax errors only.
+"""TOML files read with errors that name their line: tomllib gives line numbers for syntax errors only.
 
-:func:`key_line` finds the line of a key path — ``("camera", "fov")``, ``("light", 1, "intensity")``
+:func:`read` reads a TOML file (UTF-8, syntax, nesting: InputErrors naming the file); :func:`placed`
+gives an error about a key (``InputError.key``) its line in the text; :func:`key_line` finds the line of a key path — ``("camera", "fov")``, ``("light", 1, "intensity")``
 for the second ``[[light]]`` table, ``("groom", "length")`` — by following the table headers and the
 ``key = value`` lines (dotted and quoted keys too), so an error about a value can name its line.
 """
@@ -8,6 +9,10 @@ for the second ``[[light]]`` table, ``("groom", "length")`` — by following the
 from __future__ import annotations
 
 import re
+import tomllib
+
+from .errors import InputError
+from .files import read_input
 
 _HEADER = re.compile(r"^\s*(\[\[?)\s*([^\]]+?)\s*\]\]?\s*(?:#.*)?$")
 _KEY = re.compile(r"^\s*((?:[A-Za-z0-9_-]+|\"[^\"]*\"|'[^']*')(?:\s*\.\s*(?:[A-Za-z0-9_-]+|\"[^\"]*\"|'[^']*'))*)\s*=")
@@ -49,3 +54,24 @@ def key_line(text: str, key: tuple) -> int | None:
             if n == len(want):
                 break
     return best
+
+
+def read(path, what: str) -> tuple[str, dict]:
+    """(the text, the tables) of the TOML file ``path`` (``what`` names it in errors: "scene file")."""
+    try:
+        text = read_input(path, what).decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise InputError(f"not UTF-8 text (byte {e.start}): a {what} is TOML, UTF-8", path) from None
+    try:
+        return text, tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"not valid TOML: {e}", path) from None
+    except RecursionError:
+        raise InputError("not valid TOML: nested too deeply", path) from None
+
+
+def placed(e: InputError, path, text: str) -> InputError:
+    """``e`` with the line of its key in ``text`` (and ``path``), when it names no line yet."""
+    if e.line is None and e.key:
+        return e.at(path, key_line(text, e.key))
+    return e

@@ -157,6 +157,39 @@ ks = 0.35
 primary_exponent = 120.0
 """
 
+RENDER_TOML = """\
+[camera]
+position = [0.0, 0.3, 2.5]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+resolution = [32, 24]
+
+[[light]]
+name = "key"
+direction = [-0.4, -1.0, -0.3]
+shadow_resolution = 64
+
+[[light]]
+name = "spot"
+type = "spot"
+position = [0.0, 3.0, 1.0]
+direction = [0.0, -1.0, -0.3]
+shadow = "opacity"
+shadow_resolution = 32
+
+[skin]
+obj = "skin.obj"
+
+[hair]
+control = "control.xml"
+curves = ["curves.hair"]
+opacity = [1.0, 0.5]
+
+[render]
+layers = ["tangent", "v"]
+pool_mb = 2.0
+"""
+
 RIB_EXTRA = b"""##RenderMan RIB
 version 3.04
 Exposure 1.0 2.2
@@ -280,6 +313,17 @@ def build_seeds(folder: Path, real: bool = True) -> dict[str, list[Seed]]:
     seeds["comp"].append(Seed("comp", "nodes", {"graph.json": fileformat.dumps(g).encode(),
                                                 "passes.exr": _read(folder / "passes_zip.exr")},
                               "graph.json"))
+    # a whole render: a tiny scene, its skin, control hairs and HAIR curves
+    tiny_skin = _sphere(1, 0.5)
+    obj.write(folder / "rskin.obj", tiny_skin)
+    rch = groom(tiny_skin, {"groom": {"density": 400.0, "length": 0.15}, "guard": {"density": 10.0}})
+    controlfile.write(folder / "rcontrol.xml", rch)
+    hairfile.write(folder / "rcurves.hair", hairs.take(slice(0, 30)), segments=2)
+    seeds["render"].append(Seed("render", "tiny", {"scene.toml": RENDER_TOML.encode(),
+                                                   "skin.obj": _read(folder / "rskin.obj"),
+                                                   "control.xml": _read(folder / "rcontrol.xml"),
+                                                   "curves.hair": _read(folder / "rcurves.hair")},
+                                "scene.toml", ("scene.toml",) * 6 + ("skin.obj", "control.xml", "curves.hair")))
     if real and SHARED_DATA.is_dir():
         spot = SHARED_DATA / "spot" / "spot_triangulated.obj"
         if spot.is_file():
@@ -756,6 +800,24 @@ def r_scene(d: Path, main: str):
     return None
 
 
+def r_render(d: Path, main: str):
+    """``hairpass render`` of a still, its frame rendered in this process (an exception goes up, as a
+    bug would): the EXR complete, or an error."""
+    from hairpass import gl, render, shots
+    from hairpass.shots import frames
+
+    def task(scene_path, frame, out_path, cache_folder, cache_max_bytes=None):
+        render.write_frame(frames._scene(scene_path), frame, out_path, ctx=gl.shared_context())
+        return frames.FrameResult(frame, out_path, True)
+
+    out = d / "out.exr"
+    res = shots.render_shot(d / main, out, cache=False, progress=False, task=task)
+    if not res.ok:
+        return f"a frame failed without an error: {res.failed[0].message}"
+    why = frames.check_complete(out, frames._scene(str((d / main).resolve())))
+    return f"the EXR is not complete: {why}" if why else None
+
+
 def r_comp(d: Path, main: str):
     from comp import cli as comp_cli
     from hairpass.cli import build_parser
@@ -800,7 +862,7 @@ def r_usd(d: Path, main: str):
 
 
 READERS = {"obj": r_obj, "groom": r_groom, "control": r_control, "runprogram": r_runprogram, "scene": r_scene,
-           "comp": r_comp, "exr": r_exr, "rib": r_rib, "hair": r_hair, "usd": r_usd}
+           "comp": r_comp, "exr": r_exr, "rib": r_rib, "hair": r_hair, "usd": r_usd, "render": r_render}
 
 
 # --------------------------------------------------------------------------------------------- worker
@@ -966,10 +1028,12 @@ def _judge(res: dict, names: list[str], d: Path) -> tuple[str, str] | None:
     return st, res["msg"] + ("\n" + res.get("trace", "") if res.get("trace") else "")
 
 
-def run(cases: int, seed: int, readers=None, jobs: int = 2, real: bool = True, save: Path | None = None,
+def run(cases, seed: int, readers=None, jobs: int = 2, real: bool = True, save: Path | None = None,
         log=None, case_seconds: float = CASE_SECONDS) -> Report:
-    """``cases`` mutated cases for each reader, from ``seed``; failing cases copied under ``save``."""
+    """``cases`` mutated cases for each reader (a number, or reader -> number), from ``seed``; failing
+    cases copied under ``save``."""
     readers = list(readers or READERS)
+    counts = cases if isinstance(cases, dict) else {r: cases for r in readers}
     rep = Report(seed=seed)
     t_start = time.perf_counter()
     root = Path(tempfile.mkdtemp(prefix="hairpass-fuzz-"))
@@ -990,7 +1054,7 @@ def run(cases: int, seed: int, readers=None, jobs: int = 2, real: bool = True, s
         workers = [Worker(env, {"dirs": warm_dirs, "mains": warm_mains}) for _ in range(max(1, jobs))]
         pending = []   # (reader, i, seed, dir, names) per worker slot
         rng_all = random.Random(seed)
-        todo = [(r, i) for i in range(cases) for r in readers]
+        todo = [(r, i) for r in readers for i in range(counts.get(r, 0))]
         rng_all.shuffle(todo)
         busy: dict[int, tuple] = {}
         results: list = []

@@ -14,19 +14,21 @@ import fuzzlib
 
 CASES = int(os.environ.get("HAIRPASS_FUZZ_CASES", "200"))   # per reader
 SEED = int(os.environ.get("HAIRPASS_FUZZ_SEED", "18"))
+# a whole render costs ~0.4 s a case on llvmpipe: a few here, 10,000 in make fuzz
+COUNTS = {r: (CASES // 8 if r == "render" else CASES) for r in fuzzlib.READERS}
 
 
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory):
     save = tmp_path_factory.mktemp("fuzz-findings")
-    rep = fuzzlib.run(CASES, SEED, jobs=2, save=save)
+    rep = fuzzlib.run(COUNTS, SEED, jobs=2, save=save)
     print("\n" + rep.summary())
     return rep
 
 
 @pytest.mark.parametrize("reader", list(fuzzlib.READERS))
 def test_reader_survives_its_fuzz_cases(campaign, reader):
-    assert campaign.cases.get(reader) == CASES
+    assert campaign.cases.get(reader) == COUNTS[reader]
     found = [f for f in campaign.findings if f.reader == reader]
     assert not found, "\n".join(f"case {f.case} ({f.seed}): {f.kind}: {f.detail[:400]} {f.where} -> {f.saved}"
                                 for f in found[:10])
@@ -35,8 +37,8 @@ def test_reader_survives_its_fuzz_cases(campaign, reader):
 def test_the_mutations_reach_the_readers(campaign):
     """Not every case an error at the first byte: each reader also meets mutated files it can read."""
     for reader, o in campaign.outcomes.items():
-        assert o.get("ok", 0) + o.get("error", 0) == CASES, (reader, o)
-        assert o.get("ok", 0) >= 0.02 * CASES, (reader, o)
+        assert o.get("ok", 0) + o.get("error", 0) == COUNTS[reader], (reader, o)
+        assert o.get("ok", 0) >= 0.02 * COUNTS[reader], (reader, o)
 
 
 def test_a_defect_is_found_and_saved(tmp_path, monkeypatch):

@@ -220,3 +220,37 @@ def test_a_full_disk_during_a_command_is_one_line(tmp_path, monkeypatch):
     assert err.count("\n") == 1 and "c.xml: cannot write it: no space left on the device" in err
     assert (tmp_path / "c.xml").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.xml", "skin.obj"]
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 256 KiB tmpfs (needs root and CAP_SYS_ADMIN, as a CI container has; else skipped)."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(disk)], capture_output=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here ({r.stderr.decode().strip() or r.returncode})")
+    try:
+        yield disk
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], capture_output=True)
+
+
+def test_a_really_full_disk(small_disk):
+    """The same on a file system that is full: the write fails with ENOSPC in OpenEXR itself."""
+    target = small_disk / "f.exr"
+    rng = np.random.default_rng(0)
+    exr.write(target, {"": rng.random((16, 16, 4), np.float32)}, compression="none")
+    before = target.read_bytes()
+    (small_disk / "filler").write_bytes(b"\0" * (256 * 1024 - len(before) - 8 * 1024))
+    with pytest.raises(OutputError) as e:
+        exr.write(target, {"": rng.random((128, 128, 4), np.float32)}, compression="none")
+    assert "f.exr" in str(e.value) and "\n" not in str(e.value)
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in small_disk.iterdir()) == ["f.exr", "filler"]
+    # text writers too (the control file, a graph)
+    from comp import fileformat, presets
+    (small_disk / "filler").write_bytes(b"\0" * (256 * 1024 - len(before) - 4096))
+    with pytest.raises(OutputError, match="no space left on the device"):
+        controlfile.write(small_disk / "c.xml", groom(grid(8), {"guard": {"density": 0.0}}))
+    assert sorted(p.name for p in small_disk.iterdir()) == ["f.exr", "filler"]

@@ -20,14 +20,12 @@ tables are made from them.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
-from ..files import read_input
 from ..param import Param, ParamError, short_repr, markdown_table
-from ..tomltext import key_line
+from .. import tomltext
 
 
 P = Param
@@ -176,22 +174,11 @@ def load_params(source=None) -> GroomParams:
     else:
         path = str(source)
         base = Path(source).resolve().parent
-        try:
-            text = read_input(source, "groom file").decode("utf-8")
-        except UnicodeDecodeError as e:
-            raise InputError(f"not UTF-8 text (byte {e.start}): a groom file is TOML, UTF-8", path) from None
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as e:
-            raise InputError(f"not valid TOML: {e}", path) from None
-        except RecursionError:
-            raise InputError("not valid TOML: nested too deeply", path) from None
+        text, data = tomltext.read(source, "groom file")
         try:
             return _parse(data, path, base)
         except InputError as e:
-            if e.line is None and e.key:
-                raise e.at(path, key_line(text, e.key)) from None
-            raise
+            raise tomltext.placed(e, path, text) from None
     return _parse(data, path, base)
 
 

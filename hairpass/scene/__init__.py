@@ -24,16 +24,14 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import tomllib
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .. import tomltext
 from ..errors import InputError
-from ..files import read_input
-from ..tomltext import key_line
 from .camera import Camera
 from .hair import Hair
 from .light import Light
@@ -116,22 +114,11 @@ def _keys(*table):
 def load(path) -> Scene:
     """Read and validate a scene file."""
     path = Path(path)
-    try:
-        text = read_input(path, "scene file").decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise InputError(f"not UTF-8 text (byte {e.start}): a scene file is TOML, UTF-8", path) from None
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"not valid TOML: {e}", path) from None
-    except RecursionError:
-        raise InputError("not valid TOML: nested too deeply", path) from None
+    text, raw = tomltext.read(path, "scene file")
     try:
         return from_dict(raw, path)
     except InputError as e:
-        if e.line is None and e.key:
-            raise e.at(path, key_line(text, e.key)) from None
-        raise
+        raise tomltext.placed(e, path, text) from None
 
 
 def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
