@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import json
 import warnings
+from dataclasses import replace
 from pathlib import Path
 from xml.sax import SAXParseException
 
@@ -40,7 +41,7 @@ from defusedxml.expatreader import DefusedExpatParser
 from . import limits
 from .errors import InputError
 from .files import atomic_path, input_file
-from .model import ControlHairs, Hairs
+from .model import COORD_MAX, ControlHairs, Hairs
 from .npfile import load_npz
 from .numtext import strict_float, strict_int
 
@@ -57,7 +58,9 @@ POINT_ATTRS = {
 GUARD_ATTRS = {"cvs": ("P", 12), "width": ("width", 2), "colour": ("colour", 6), "opacity": ("opacity", 2),
                "normal": ("surface_normal", 3), "uv": ("surface_uv", 2), "rand": ("rand", 1)}
 _ROOT_RESERVED = {"version", "triangles", "points", "bound"}
-_NONNEG = {"root_width", "tip_width", "density", "rest_area", "width", "opacity"}
+_NONNEG = {"root_width", "tip_width", "density", "rest_area", "width", "opacity", "root_colour", "tip_colour",
+           "colour"}
+_UNIT = {"opacity"}   # at most 1 too
 
 
 # ----------------------------------------------------------------------------------------------- write
@@ -199,7 +202,7 @@ def read_compact(path) -> ControlHairs:
         raise InputError(f"compact control-hair file is malformed: {' '.join(str(e).split())[:300]}", path) from None
     _check_values(ch, path)
     _check_cost(ch, path)
-    return ch
+    return replace(ch, path=str(path))
 
 
 def _check_cost(ch: ControlHairs, path, line_of=None) -> None:
@@ -230,8 +233,12 @@ def _check_values(ch: ControlHairs, path, lines=None):
             continue
         if not np.isfinite(a).all():
             fail(f, a, ~np.isfinite(a), "not a finite number (NaN or inf)")
+        if f == "cvs" and not (np.abs(a) <= COORD_MAX).all():
+            fail(f, a, ~(np.abs(a) <= COORD_MAX), f"a position beyond ±{COORD_MAX:g}")
         if f in _NONNEG and (a < 0).any():
-            fail(f, a, a < 0, "negative: widths, densities, areas and opacities must be >= 0")
+            fail(f, a, a < 0, "negative: widths, densities, areas, colours and opacities must be >= 0")
+        if f in _UNIT and (a > 1).any():
+            fail(f, a, a > 1, "over 1: opacities are in [0, 1]")
     for name, a in ch.params.items():
         if len(a) and not np.isfinite(a).all():
             fail(f"param-{name}", a, ~np.isfinite(a), "not a finite number (NaN or inf)")
@@ -240,8 +247,12 @@ def _check_values(ch: ControlHairs, path, lines=None):
             a = getattr(ch.guard, f)
             if len(a) and not np.isfinite(a).all():
                 fail(f"guard {f}", a, ~np.isfinite(a), "not a finite number (NaN or inf)")
+            if f == "P" and len(a) and not (np.abs(a) <= COORD_MAX).all():
+                fail("guard P", a, ~(np.abs(a) <= COORD_MAX), f"a position beyond ±{COORD_MAX:g}")
             if f in _NONNEG and len(a) and (a < 0).any():
                 fail(f"guard {f}", a, a < 0, "negative")
+            if f in _UNIT and len(a) and (a > 1).any():
+                fail(f"guard {f}", a, a > 1, "over 1: opacities are in [0, 1]")
 
 
 class _Reader:
@@ -486,7 +497,7 @@ def _assemble(r: _Reader, path) -> ControlHairs:
         lines[f"guard {f}"] = lambda i: r.guard_line[i]
     _check_values(ch.validate(), path, lines)
     _check_cost(ch, path, lambda i: r.tri_line[i] if i < len(r.tri_line) else None)
-    return ch
+    return replace(ch, path=str(path))
 
 
 def _order_points(r: _Reader, N: int, path) -> None:

@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import InputError
 from .files import atomic_path, read_input
-from .model import Hairs
+from .model import COORD_MAX, Hairs
 
 MAGIC = b"HAIR"
 HEADER = struct.Struct("<4sIIIIff3f88s")  # 128 bytes
@@ -111,9 +111,10 @@ def _check_values(path, points, thickness, transparency, colour, dthick, dtrans,
         raise InputError(f"{what}{'' if i is None else f' of point {i}'} is {v}: it must be {want}", path)
 
     finite = np.isfinite
-    if not finite(points).all():
-        i = int(np.flatnonzero(~finite(points).all(axis=1))[0])
-        fail("the position", i, points[i].tolist(), "finite")
+    far = ~(np.abs(points) <= COORD_MAX).all(axis=1)
+    if far.any():
+        i = int(np.flatnonzero(far)[0])
+        fail("the position", i, points[i].tolist(), f"finite and within ±{COORD_MAX:g}")
     for what, a, d, ok, want in (
             ("the thickness", thickness, dthick, lambda x: finite(x) & (x >= 0), "a finite number >= 0"),
             ("the transparency", transparency, dtrans, lambda x: (x >= 0) & (x <= 1), "in [0, 1]")):

@@ -92,6 +92,7 @@ class ControlHairs:
     params: per-point groom parameters for parameter-space interpolation, name -> (N,) or (N, k) float32
     guard: guard hairs that bypass interpolation, or None
     meta: free-form attributes written to / read from the file's root element
+    path: the file it was read from ("" if made in memory), for errors found later (interpolation)
     """
 
     triangle_id: np.ndarray
@@ -110,6 +111,7 @@ class ControlHairs:
     params: dict = field(default_factory=dict)
     guard: "Hairs | None" = None
     meta: dict = field(default_factory=dict)
+    path: str = field(default="", compare=False)
 
     @property
     def n_triangles(self) -> int:
@@ -143,10 +145,14 @@ class ControlHairs:
         return np.stack([lo, hi]).astype(np.float32)
 
 
+COORD_MAX = 1e18   # a position beyond this is refused: its square (a length, an area, a projection) overflows float32
+
+
 def check_hair_values(h: "Hairs", path=None, what: str = "hair") -> "Hairs":
-    """Refuse hair read from a file (RIB, HAIR, USD) whose geometry is not finite, whose widths are
-    negative or whose opacities leave [0, 1]: an InputError naming the file and the first bad hair."""
-    checks = (("P", "point", "finite", lambda a: ~np.isfinite(a)),
+    """Refuse hair read from a file (RIB, HAIR, USD) whose geometry is not finite (or beyond ±COORD_MAX),
+    whose widths are negative or whose opacities leave [0, 1]: an InputError naming the file and the
+    first bad hair."""
+    checks = (("P", "point", f"finite and within ±{COORD_MAX:g}", lambda a: ~(np.abs(a) <= COORD_MAX)),
               ("width", "width", "finite and >= 0", lambda a: ~(np.isfinite(a) & (a >= 0))),
               ("opacity", "opacity", "in [0, 1]", lambda a: ~((a >= 0) & (a <= 1))),
               ("colour", "colour", "finite and >= 0", lambda a: ~(np.isfinite(a) & (a >= 0))),

@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import InputError
 from .files import atomic_path, read_input
-from .model import Mesh
+from .model import COORD_MAX, Mesh
 from .numtext import strict_float, strict_int
 from .param import FLOAT_MAX
 
@@ -38,10 +38,12 @@ def _floats(parts, lo, hi, path, lineno, what):
         vals = [strict_float(x) for x in parts]
     except ValueError:
         raise InputError(f"'{what}': not a number in '{_cut(' '.join(parts))}'", path, lineno) from None
+    most = COORD_MAX if what == "v" else FLOAT_MAX
     for x, text in zip(vals, parts):
-        if not abs(x) <= FLOAT_MAX:
-            raise InputError(f"'{what}': {_cut(text)} is {'NaN' if x != x else 'infinite or beyond float32'}: "
-                             "every coordinate must be a finite number", path, lineno)
+        if not abs(x) <= most:
+            why = "NaN" if x != x else "infinite or beyond float32" if not abs(x) <= FLOAT_MAX else f"beyond ±{most:g}"
+            raise InputError(f"'{what}': {_cut(text)} is {why}: every coordinate must be a finite number"
+                             + (f" within ±{most:g}" if what == "v" else ""), path, lineno)
     return vals
 
 

@@ -674,6 +674,8 @@ def mutate(data: bytes, name: str, rng: random.Random, other: bytes = b"") -> by
         else:
             m = rng.choice(MUTATORS)
             out = m(out, rng, other) if m is m_splice else m(out, rng)
+    if name == "stdin.txt":   # a request costs its interpolation: a stream of a few dozen is enough
+        out = b"\n".join(out.split(b"\n")[:40])
     return out[:MAX_INPUT - 1]
 
 

@@ -18,6 +18,8 @@ def ch():
 
 def assert_same(a: ControlHairs, b: ControlHairs):
     for f in fields(ControlHairs):
+        if f.name == "path":   # where each was read from
+            continue
         x, y = getattr(a, f.name), getattr(b, f.name)
         if f.name == "params":
             assert x.keys() == y.keys() and all(np.array_equal(x[k], y[k]) for k in x)

@@ -502,3 +502,39 @@ def test_render_refuses_a_pose_whose_topology_differs_from_the_rest(tmp_path):
     (tmp_path / "scene.toml").write_text(SCENE + '\n[skin]\nobj = "pose.####.obj"\nrest = "skin.obj"\n')
     res = shots.render_shot(tmp_path / "scene.toml", tmp_path / "out.####.exr", [1], cache=False, progress=False)
     assert not res.ok and "pose.0001.obj" in res.failed[0].message and "topology" in res.failed[0].message
+
+
+# ------------------------------------------------------------------------- found by tests/fuzzlib.py
+
+def test_hair_points_near_float32s_end_are_refused_not_made_inf(tmp_path, hairs):
+    """Found by the fuzz (seed 4, hair case 181): points of 4e37 read as finite, then the Catmull-Rom
+    tangents overflowed into inf control points."""
+    import dataclasses
+    hf = hairfile.from_hairs(hairs, segments=2)
+    pts = hf.points.copy()
+    pts[4] = [4.3e37, 1e37, 0.03]
+    hairfile.write_file(tmp_path / "h.hair", dataclasses.replace(hf, points=pts))
+    with pytest.raises(InputError) as e:
+        hairfile.read(tmp_path / "h.hair")
+    one_line(e, "h.hair", "position of point 4", "within ±1e+18")
+
+
+def test_a_texture_path_too_long_is_an_input_error(tmp_path):
+    """Found by the fuzz (seed 4, groom case 940): a 5000-character texture name made the OS raise
+    ENAMETOOLONG out of Path.is_file()."""
+    prm = load_params(_groom(tmp_path, "[groom]\nroot_colour = { value = [1.0, 1.0, 1.0], texture = '" + "x" * 5000
+                             + ".png' }\n"))
+    with pytest.raises(InputError) as e:
+        groom(grid(4), prm)
+    one_line(e, "xxxx", "cannot open the texture")
+
+
+def test_a_comp_limit_names_the_graph_file(tmp_path, small_limits):
+    """Found by the fuzz (seed 4, comp case 357): a Blur's margin over a huge region named no file."""
+    p = _graph(tmp_path, {"hairpass_comp": 1, "nodes": [CONST, {"name": "b", "type": "Blur", "params": {"size": 1e9},
+                                                                  "inputs": {"in": "c"}},
+                                                          {"name": "k", "type": "Crop", "params": {"box": [0, 0, 4, 4]},
+                                                           "inputs": {"in": "b"}}]})
+    with pytest.raises(InputError) as e:
+        _comp(p, tmp_path)
+    one_line(e, "graph.json", "would make a region of")

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..param import Parameters, param
-from ..model import ControlHairs, Hairs
+from ..model import COORD_MAX, ControlHairs, Hairs
 from . import kernel, modes, reference, sampling
 from . import params as params_mode
 from .sampling import counts
@@ -141,6 +141,11 @@ def iter_interpolate(ch: ControlHairs, options: InterpolateOptions | None = None
             P = P + offset[:, None, :]
         if weight is not None:
             width = width * weight[:, None]
+        far = ~(np.abs(P) <= COORD_MAX).all(axis=(1, 2))
+        if far.any():   # grown (parameter space, clumps) out of any picture: refused, not drawn as NaN
+            i = int(np.flatnonzero(far)[0])
+            raise InputError(f"triangle {int(ch.triangle_id[tri[i]])} grows a hair beyond ±{COORD_MAX:g} (or not "
+                             "finite): check its control hairs' cvs and groom parameters", ch.path or None)
         yield Hairs(P=P, width=width, colour=f["colour"], opacity=f["opacity"],
                     surface_normal=f["surface_normal"], surface_uv=f["surface_uv"],
                     triangle_id=ch.triangle_id[tri], rand=f["rand"])

@@ -111,13 +111,13 @@ def table(ch: ControlHairs) -> ParamTable:
         raise InputError(
             f"parameter-space interpolation needs the groom parameters per point, and this control file "
             f"lacks {', '.join(missing)}: groom it again with save_params = true in [groom], or leave "
-            "--params off", ch.meta.get("path") or None)
+            "--params off", ch.path or ch.meta.get("path") or None)
     p = {}
     for k in REQUIRED:
         a = np.asarray(ch.params[k], np.float64).reshape(len(ch.params[k]), -1)
         if a.shape != (N, WIDTH.get(k, 1)) or not np.isfinite(a).all():
             raise InputError(f"groom parameter {k}: shape {a.shape} or non-finite values, expected "
-                             f"({N}, {WIDTH.get(k, 1)}) finite numbers (one row per point)")
+                             f"({N}, {WIDTH.get(k, 1)}) finite numbers (one row per point)", ch.path or None)
         p[k] = a
     F = p["frame"].reshape(N, 3, 3)
     z = _unit(p["direction"])

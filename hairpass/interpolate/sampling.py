@@ -62,9 +62,10 @@ def counts(ch: ControlHairs, seed: int = 0) -> np.ndarray:
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise InputError(f"triangle {int(ch.triangle_id[i])}: density {ch.density[i]} × restArea "
-                         f"{ch.rest_area[i]} is not a finite number >= 0; fix the groom's density or areas")
+                         f"{ch.rest_area[i]} is not a finite number >= 0; fix the groom's density or areas",
+                         ch.path or None)
     # the file's reader refused this already (naming the file); here for control hairs made in Python
-    limits.check("hairs", float(e.astype(np.float64).sum()), "would grow")
+    limits.check("hairs", float(e.astype(np.float64).sum()), "would grow", ch.path or None)
     whole = np.floor(e)
     u = rnd.unit(rnd.pcg4d(rnd.fold_id(ch.triangle_id), np.uint32(seed & 0xFFFFFFFF), np.uint32(0),
                            np.uint32(rnd.STREAM_COUNT))[0])
