@@ -5,7 +5,7 @@ estimates what its input will cost — hairs from density × area, pixels from a
 texels from a shadow resolution, a blur's kernel, the bytes a compressed file unpacks to — and refuses
 with the figure when it is over the limit::
 
-    controlHairs.xml: would grow 3.1e+10 hairs, over the limit of 1e+07; lower the density
+    controlHairs.xml: would grow 3.1e+10 hairs, over the limit of 4e+06; lower the density
     (or the rest areas), or raise the limit with --max-hairs or HAIRPASS_MAX_HAIRS
 
 The defaults keep an input of any size under about a minute and a few GB. A limit is raised for one
@@ -62,10 +62,11 @@ class Limit:
 
 
 LIMITS: dict[str, Limit] = {l.name: l for l in [
-    Limit("hairs", 10_000_000, "hairs one file or groom may grow (interpolated or guard hairs; 120 bytes "
-          "each as interpolated hair, more in the renderer)", "lower the density (or the rest areas)"),
-    Limit("pixels", 7680 * 4320, "pixels of one picture (a camera resolution, an EXR's data window, a "
-          "comp node's size): 8K UHD", "lower the resolution or the size"),
+    Limit("hairs", 4_000_000, "hairs one file or groom may grow (interpolated or guard hairs; 120 bytes "
+          "each as interpolated hair; 3 M hairs render at 1080p in under 4 GiB)",
+          "lower the density (or the rest areas)"),
+    Limit("pixels", 4096 * 4096, "pixels of one picture (a camera resolution, an EXR's data window, a "
+          "comp node's size); a render holds ~44 floats a pixel", "lower the resolution or the size"),
     Limit("texels", 8192 * 8192, "texels of one light's shadow map (about 12 bytes each while it is built)",
           "lower shadow_resolution"),
     Limit("filter", 2e10, "multiply-adds of one blur (pixels × channels × kernel taps; 1080p RGBA at "

@@ -538,3 +538,39 @@ def test_a_comp_limit_names_the_graph_file(tmp_path, small_limits):
     with pytest.raises(InputError) as e:
         _comp(p, tmp_path)
     one_line(e, "graph.json", "would make a region of")
+
+
+# ----------------------------------------------------------------------------------------------- limits
+
+def test_the_default_limits_keep_one_input_within_a_few_gb():
+    from hairpass import limits
+
+    GB = 1 << 30
+    assert limits.LIMITS["hairs"].default * 120 < 1 * GB              # interpolated Hairs
+    assert limits.LIMITS["pixels"].default * 44 * 4 < 3 * GB          # a render's channels a pixel
+    assert limits.LIMITS["texels"].default * 12 < 1 * GB              # one light's deep map being built
+    assert limits.LIMITS["unpacked"].default <= 2 * GB
+    assert 1920 * 1080 * 4 * (2 * 320 + 1) * 2 < limits.LIMITS["filter"].default   # a size-80 blur of 1080p
+
+
+def test_limits_are_raised_by_flag_or_variable_and_0_is_none(tmp_path, monkeypatch, hairs):
+    from conftest import run_cli
+    from hairpass import limits
+
+    monkeypatch.delenv("HAIRPASS_MAX_PIXELS", raising=False)
+    hairfile.write(tmp_path / "h.hair", hairs)
+    p = tmp_path / "scene.toml"
+    p.write_text(SCENE.replace("resolution = [64, 48]", "resolution = [8000, 8000]") + '[hair]\ncurves = ["h.hair"]\n')
+    with pytest.raises(InputError, match="over the limit of 1.68e"):
+        scene.load(p)
+    monkeypatch.setenv("HAIRPASS_MAX_PIXELS", "0")
+    assert scene.load(p).camera.resolution == (8000, 8000)
+    monkeypatch.setenv("HAIRPASS_MAX_PIXELS", "lots")
+    with pytest.raises(InputError, match="HAIRPASS_MAX_PIXELS='lots': not a number"):
+        scene.load(p)
+    monkeypatch.setenv("HAIRPASS_MAX_PIXELS", "100")
+    code, _, err = run_cli("rib", p, "-o", tmp_path / "s.rib", "--max-pixels", "7e7")
+    assert code == 0, err
+    assert limits.limit("pixels") == 7e7   # the flag went into this process's environment (and its children's)
+    code, _, err = run_cli("rib", p, "-o", tmp_path / "s.rib", "--max-pixels", "-3")
+    assert code == 2 and "give the most pixels allowed" in err
