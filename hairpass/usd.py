@@ -65,11 +65,21 @@ def _array(attr, dtype, shape, path, what):
     v = attr.Get() if attr else None
     if v is None:
         return None
-    a = np.asarray(v, dtype)
+    a = _numbers(v, dtype, path, what)
     try:
         return a.reshape(shape)
     except ValueError:
         raise InputError(f"{what} has {a.size} values, which do not make {shape}", path) from None
+
+
+def _numbers(v, dtype, path, what) -> np.ndarray:
+    """A USD value as a numpy array of numbers; a value of another type (a string, a type USD itself
+    does not know: ``UnregisteredValue``) is an InputError naming the attribute."""
+    try:
+        a = np.asarray(v, dtype)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} holds {type(v).__name__} values, not numbers", path) from None
+    return a
 
 
 def read(path, prim: str | None = None) -> Hairs:
@@ -103,7 +113,7 @@ def _read(path: Path, prim: str | None) -> Hairs:
         c = UsdGeom.BasisCurves(p)
         if not c:
             raise InputError(f"{p.GetPath()} is not a BasisCurves prim", path)
-        counts = np.asarray(c.GetCurveVertexCountsAttr().Get() or [], np.int64)
+        counts = _numbers(c.GetCurveVertexCountsAttr().Get() or [], np.int64, path, f"{p.GetPath()}.curveVertexCounts")
         n = len(counts)
         total += n
         limits.check("hairs", total, f"{p.GetPath()}: holds", path, fix="split the hair into several files")
@@ -121,9 +131,7 @@ def _read(path: Path, prim: str | None) -> Hairs:
             v = api.GetPrimvar(name)
             if not v or not v.HasValue():
                 return None
-            a = np.asarray(v.ComputeFlattened(), dtype)
-            if a.dtype.kind not in "biuf":
-                raise InputError(f"{where} primvars:{name} holds {a.dtype} values, not numbers", path)
+            a = _numbers(v.ComputeFlattened(), dtype, path, f"{where} primvars:{name}")
             interp = v.GetInterpolation()
             want = int(np.prod(per_curve_shape))
             try:

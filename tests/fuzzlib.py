@@ -660,23 +660,32 @@ def mutate(data: bytes, name: str, rng: random.Random, other: bytes = b"") -> by
     """One to four mutations of ``data`` (the file ``name``: its type picks structure-aware ones)."""
     out = data
     for _ in range(rng.choice([1, 1, 1, 1, 2, 2, 3, 4])):
-        r = rng.random()
-        if name.endswith(".toml") and r < 0.4:
-            out = m_structure(out, rng, "toml")
-        elif name.endswith(".json") and r < 0.4:
-            out = m_structure(out, rng, "json")
-        elif name.endswith(".xml") and r < 0.35:
-            out = m_xml(out, rng)
-        elif name.endswith(".xml") and r < 0.55:
-            out = m_number(out, rng, everywhere=True)
-        elif name.endswith((".npy", ".hpc", ".npz")) and r < 0.6:
-            out = m_arrays(out, rng, name)
-        else:
-            m = rng.choice(MUTATORS)
-            out = m(out, rng, other) if m is m_splice else m(out, rng)
+        try:
+            out = _mutate_once(out, name, rng, other)
+        except Exception:   # a structural mutation that does not apply to this text: a blind one instead
+            out = m_bitflip(out, rng)
     if name == "stdin.txt":   # a request costs its interpolation: a stream of a few dozen is enough
         out = b"\n".join(out.split(b"\n")[:40])
     return out[:MAX_INPUT - 1]
+
+
+def _mutate_once(out: bytes, name: str, rng: random.Random, other: bytes) -> bytes:
+    """One mutation, chosen by the file's type."""
+    r = rng.random()
+    if name.endswith(".toml") and r < 0.4:
+        out = m_structure(out, rng, "toml")
+    elif name.endswith(".json") and r < 0.4:
+        out = m_structure(out, rng, "json")
+    elif name.endswith(".xml") and r < 0.35:
+        out = m_xml(out, rng)
+    elif name.endswith(".xml") and r < 0.55:
+        out = m_number(out, rng, everywhere=True)
+    elif name.endswith((".npy", ".hpc", ".npz")) and r < 0.6:
+        out = m_arrays(out, rng, name)
+    else:
+        m = rng.choice(MUTATORS)
+        out = m(out, rng, other) if m is m_splice else m(out, rng)
+    return out
 
 
 # -------------------------------------------------------------------------------------------- readers

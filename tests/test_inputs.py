@@ -574,3 +574,14 @@ def test_limits_are_raised_by_flag_or_variable_and_0_is_none(tmp_path, monkeypat
     assert limits.limit("pixels") == 7e7   # the flag went into this process's environment (and its children's)
     code, _, err = run_cli("rib", p, "-o", tmp_path / "s.rib", "--max-pixels", "-3")
     assert code == 2 and "give the most pixels allowed" in err
+
+
+def test_usd_values_of_a_type_usd_does_not_know_are_input_errors(tmp_path, hairs):
+    """Found by the fuzz (seed 18, usd case 2351): `pointf[] points` (no such type) reads back as
+    UnregisteredValue, which numpy cannot turn into floats."""
+    p = tmp_path / "h.usda"
+    usd.write(p, hairs)
+    p.write_text(p.read_text().replace("point3f[] points", "pointf[] points", 1))
+    with pytest.raises(InputError) as e:
+        usd.read(p)
+    one_line(e, "h.usda", "UnregisteredValue values, not numbers")
