@@ -106,6 +106,12 @@ def _params(ch: ControlHairs) -> dict[str, np.ndarray]:
 
 def xml_text(ch: ControlHairs) -> str:
     """The XML document for ``ch`` as one string."""
+    return "".join(_xml_pieces(ch))
+
+
+def _xml_pieces(ch: ControlHairs):
+    """The XML document for ``ch``, a few thousand lines at a time (a file of millions of points is
+    written without ever being one string)."""
     cols = {attr: _fmt(getattr(ch, field)) for attr, (field, _, _) in POINT_ATTRS.items()
             if getattr(ch, field) is not None}
     for name, v in _params(ch).items():
@@ -118,28 +124,36 @@ def xml_text(ch: ControlHairs) -> str:
         pts.append(head + "".join(f' {n}="{cols[n][i]}"' for n in names) + "/>\n")
     bound = " ".join(_fmt(ch.bound().reshape(1, 6)))
     meta = "".join(f' {k}="{_esc(v)}"' for k, v in ch.meta.items() if k not in _ROOT_RESERVED)
-    out = ['<?xml version="1.0" encoding="UTF-8"?>\n',
+    yield ('<?xml version="1.0" encoding="UTF-8"?>\n'
            f'<controlHairs version="{VERSION}" triangles="{ch.n_triangles}" points="{ch.n_points}" '
-           f'bound="{bound}"{meta}>\n']
+           f'bound="{bound}"{meta}>\n')
     dens, area = _fmt(ch.density), _fmt(ch.rest_area)
+    out = []
     for t, (a, b, c), d, r in zip(ch.triangle_id.tolist(), ch.triangles.tolist(), dens, area):
         out.append(f'  <triangle id="{t}" density="{d}" restArea="{r}">\n')
         out += (pts[a], pts[b], pts[c])
         out.append("  </triangle>\n")
+        if len(out) > 5000:
+            yield "".join(out)
+            out = []
+    yield "".join(out)
     if ch.guard is not None:
         g = ch.guard
         gcols = {attr: _fmt(getattr(g, field)) for attr, (field, _) in GUARD_ATTRS.items()}
-        out.append(f'  <guard count="{len(g)}">\n')
-        out += ["    <hair" + "".join(f' {a}="{gcols[a][i]}"' for a in GUARD_ATTRS) + "/>\n" for i in range(len(g))]
-        out.append("  </guard>\n")
-    out.append("</controlHairs>\n")
-    return "".join(out)
+        yield f'  <guard count="{len(g)}">\n'
+        yield "".join("    <hair" + "".join(f' {a}="{gcols[a][i]}"' for a in GUARD_ATTRS) + "/>\n"
+                      for i in range(len(g)))
+        yield "  </guard>\n"
+    yield "</controlHairs>\n"
 
 
 def write_xml(path, ch: ControlHairs) -> None:
-    text = xml_text(ch)
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+    pieces = _xml_pieces(ch)
+    first = next(pieces)   # the columns are formatted (and any error raised) before the file is made
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        f.write(first)
+        for piece in pieces:
+            f.write(piece)
 
 
 def write_compact(path, ch: ControlHairs) -> None:
@@ -253,6 +267,8 @@ def _check_values(ch: ControlHairs, path, lines=None):
                 fail(f"guard {f}", a, a < 0, "negative")
             if f in _UNIT and len(a) and (a > 1).any():
                 fail(f"guard {f}", a, a > 1, "over 1: opacities are in [0, 1]")
+            if f == "rand" and len(a) and not ((a >= 0) & (a <= 1)).all():
+                fail("guard rand", a, ~((a >= 0) & (a <= 1)), "not in [0, 1]: a hair's random number")
 
 
 class _Reader:

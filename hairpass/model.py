@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from .errors import InputError
+from .param import COORD_MAX
 from .random import uniform
 
 
@@ -143,9 +144,6 @@ class ControlHairs:
             g = self.guard.bound()
             lo, hi = np.minimum(lo, g[0]), np.maximum(hi, g[1])
         return np.stack([lo, hi]).astype(np.float32)
-
-
-COORD_MAX = 1e18   # a position beyond this is refused: its square (a length, an area, a projection) overflows float32
 
 
 def check_hair_values(h: "Hairs", path=None, what: str = "hair") -> "Hairs":

@@ -51,6 +51,9 @@ class ParamError(ValueError):
 
 
 FLOAT_MAX = 3.4028234663852886e38   # float32's largest: every value may end up in a float32 array
+# the edge of the world: a position beyond it is refused (skins, hair, cameras, lights). Farther, the
+# renderer's float32 depths and the shadow maps' depth ranges lose every digit that tells points apart
+COORD_MAX = 1e9
 INT_RANGE = (-(2 ** 63), 2 ** 63 - 1)   # int64's
 
 

@@ -52,7 +52,7 @@ CASE_SECONDS = 20.0          # a case taking longer is a hang
 ADDRESS_SPACE = 4 << 30      # a worker's RLIMIT_AS: its imports (~1 GiB with Dr.Jit's LLVM) and ~3 GiB for a case
 # the limits the workers run with (hairpass.limits): low, so that a case at a limit stays quick
 FUZZ_LIMITS = {"HAIRPASS_MAX_HAIRS": "1e6", "HAIRPASS_MAX_PIXELS": "4e6", "HAIRPASS_MAX_TEXELS": "4.2e6",
-               "HAIRPASS_MAX_FILTER": "2e9", "HAIRPASS_MAX_UNPACKED": "2.7e8"}
+               "HAIRPASS_MAX_FILTER": "2e9", "HAIRPASS_MAX_UNPACKED": "2.7e8", "HAIRPASS_MAX_FRAGMENTS": "2e8"}
 
 
 # ---------------------------------------------------------------------------------------------- seeds
@@ -815,10 +815,16 @@ def r_render(d: Path, main: str):
     """``hairpass render`` of a still, its frame rendered in this process (an exception goes up, as a
     bug would): the EXR complete, or an error."""
     from hairpass import gl, render, shots
+    from hairpass.errors import HairpassError, InputError
     from hairpass.shots import frames
 
     def task(scene_path, frame, out_path, cache_folder, cache_max_bytes=None):
-        render.write_frame(frames._scene(scene_path), frame, out_path, ctx=gl.shared_context())
+        try:
+            render.write_frame(frames._scene(scene_path), frame, out_path, ctx=gl.shared_context())
+        except HairpassError as e:   # as render_task says it: with the scene's file when it names none
+            if getattr(e, "path", None) is None:
+                raise InputError(str(e), scene_path) from None
+            raise
         return frames.FrameResult(frame, out_path, True)
 
     out = d / "out.exr"
@@ -1088,6 +1094,8 @@ def run(cases, seed: int, readers=None, jobs: int = 2, real: bool = True, save: 
             limit = case_seconds
             if r == "runprogram":   # a stream of requests costs by its requests: a second each is the bound
                 limit += (d / s.main).read_bytes().count(b"\n")
+            if r == "render":       # a mutated scene may render at its default 1920x1080: the issue's minute
+                limit = 3 * case_seconds
             busy[wi] = (r, i, s.name, d, names, time.perf_counter(), limit)
             w = workers[wi]
             w.proc.stdin.write(json.dumps({"reader": r, "dir": str(d), "main": s.main}) + "\n")

@@ -516,7 +516,7 @@ def test_hair_points_near_float32s_end_are_refused_not_made_inf(tmp_path, hairs)
     hairfile.write_file(tmp_path / "h.hair", dataclasses.replace(hf, points=pts))
     with pytest.raises(InputError) as e:
         hairfile.read(tmp_path / "h.hair")
-    one_line(e, "h.hair", "position of point 4", "within ±1e+18")
+    one_line(e, "h.hair", "position of point 4", "within ±1e+09")
 
 
 def test_a_texture_path_too_long_is_an_input_error(tmp_path):
@@ -585,3 +585,101 @@ def test_usd_values_of_a_type_usd_does_not_know_are_input_errors(tmp_path, hairs
     with pytest.raises(InputError) as e:
         usd.read(p)
     one_line(e, "h.usda", "UnregisteredValue values, not numbers")
+
+
+@pytest.mark.parametrize("text, what", [("[groom]\nlength = 1e20\n", "control hair"),
+                                        ("[guard]\ndensity = 20.0\nlength = 1e20\n", "guard hair")])
+def test_a_groom_that_grows_hair_past_the_worlds_edge_names_the_groom_file(tmp_path, text, what):
+    """Found by the fuzz (seed 18, groom cases 3243, 8994, 9717): lengths of 1e25 grew CVs of 1e28 that
+    only the control file's writer refused, naming the output."""
+    with pytest.raises(InputError) as e:
+        groom(grid(4), load_params(_groom(tmp_path, text)))
+    one_line(e, "groom.toml", what, "grows beyond ±1e+09")
+
+
+def test_guard_random_numbers_outside_0_1_are_refused(xml):
+    """Found by the fuzz (seed 18, control cases 1419, 4820, 6308)."""
+    g = grid(3)
+    ch = groom(g, {"groom": {"density": 50.0}, "guard": {"density": 200.0}})
+    controlfile.write(xml, ch)
+    import re
+    xml.write_text(re.sub(r'rand="[^"]*"', 'rand="1099511627776.0"', xml.read_text(), count=1))
+    with pytest.raises(InputError) as e:
+        controlfile.read(xml)
+    one_line(e, "c.xml:", "guard rand", "not in [0, 1]")
+
+
+def test_growing_many_hairs_keeps_memory_flat():
+    """Found by the fuzz (seed 18, obj case 205): a 1 MB OBJ of long polygons grooms 512,131 points, and
+    the 33-sample centrelines of all at once (~6 KB a point) went past the 4 GiB bound."""
+    import tracemalloc
+
+    from hairpass.groom import deform
+
+    n = 200_000
+    rng = np.random.default_rng(0)
+    args = dict(bend=rng.random(n), twist=rng.random(n), orientation=rng.random(n) * 90.0,
+                direction=rng.random((n, 3)) + [0, 0, 1], bend_direction=rng.random((n, 3)))
+    length = rng.random(n) * 0.1
+    tracemalloc.start()
+    cvs = deform.grow(length, **args)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert cvs.shape == (n, 4, 3) and peak < 800 << 20, f"{peak / 2**20:.0f} MiB"
+    lo = deform.BLOCK - 5   # the same hairs whether grown in a block or alone
+    alone = deform.grow(length[lo:lo + 10], **{k: v[lo:lo + 10] for k, v in args.items()})
+    assert np.array_equal(cvs[lo:lo + 10], alone)
+
+
+def test_a_light_or_camera_past_the_worlds_edge_is_refused(tmp_path):
+    """Found by the fuzz (seed 18, render case 7062): a spot at z = 1e30 made the shadow map's depth
+    range zero (ZeroDivisionError)."""
+    p = tmp_path / "scene.toml"
+    p.write_text(SCENE + "type = 'spot'\nposition = [0.0, 3.0, 1e30]\n")
+    with pytest.raises(InputError) as e:
+        scene.load(p)
+    one_line(e, "scene.toml:12", "position", "[-1e+09, 1e+09]")
+    p.write_text(SCENE.replace("position = [0.0, 0.5, 4.0]", "position = [0.0, 0.5, 4e9]"))
+    with pytest.raises(InputError) as e:
+        scene.load(p)
+    one_line(e, "scene.toml:2", "[camera] position")
+
+
+def test_hair_far_wider_than_the_picture_is_refused_before_drawing(tmp_path):
+    """Found by the fuzz (seed 18, render cases 290, 2803): control hairs 2^31 units wide drew every
+    hair over every pixel and texel for minutes; the renderer's estimate of the fragments now stops it."""
+    from hairpass import shots
+
+    g = grid(3)
+    ch = groom(g, {"groom": {"density": 200.0}, "guard": {"density": 0.0}})
+    import dataclasses
+    ch = dataclasses.replace(ch, tip_width=np.full_like(ch.tip_width, 2.0 ** 31))
+    controlfile.write(tmp_path / "c.xml", ch)
+    (tmp_path / "scene.toml").write_text(SCENE + '\n[hair]\ncontrol = "c.xml"\n')
+    t0 = time.perf_counter()
+    res = shots.render_shot(tmp_path / "scene.toml", tmp_path / "out.exr", cache=False, progress=False)
+    assert time.perf_counter() - t0 < 30
+    assert not res.ok
+    msg = res.failed[0].message
+    assert "scene.toml" in msg and "fragments, over the limit" in msg and "--max-fragments" in msg
+
+
+def test_a_tiny_fragment_pool_is_refused_and_render_errors_name_the_scene(tmp_path):
+    """Found by the fuzz (seed 18, render case 2424): pool_mb = 1.5e-45 held one fragment; the
+    renderer's error named the key but no file."""
+    p = tmp_path / "scene.toml"
+    p.write_text(SCENE + "\n[render]\npool_mb = 1.51e-45\n")
+    with pytest.raises(InputError) as e:
+        scene.load(p)
+    one_line(e, "scene.toml:13", "pool_mb", "[0.01, ∞)")
+    from hairpass.errors import RenderError
+    from hairpass.shots import frames
+
+    def failing(*a, **kw):
+        raise RenderError("one pixel has 2 hair fragments, more than the pool's 1; raise [render] pool_mb")
+
+    import unittest.mock
+    p.write_text(SCENE)
+    with unittest.mock.patch("hairpass.render.write_frame", failing):
+        r = frames.render_task(str(p), None, str(tmp_path / "o.exr"), None)
+    assert not r.ok and r.message.startswith(str(p) + ": one pixel")

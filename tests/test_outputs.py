@@ -206,15 +206,23 @@ def test_a_full_disk_during_a_command_is_one_line(tmp_path, monkeypatch):
     obj.write(tmp_path / "skin.obj", grid(4))
     code, _, _ = run_cli("groom", tmp_path / "skin.obj", "-o", tmp_path / "c.xml")
     before = (tmp_path / "c.xml").read_bytes()
-    real = Path.write_text
+    class Full:   # a file whose disk fills after the first piece
+        def __init__(self, path, *a, **kw):
+            self.f = open(path, *a, **kw)
+            self.written = 0
 
-    def full(self, *a, **kw):
-        if ".part" in self.name:
-            real(self, "<controlHairs", encoding="utf-8")
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        return real(self, *a, **kw)
+        def write(self, text):
+            if self.written:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            self.written += self.f.write(text)
 
-    monkeypatch.setattr(Path, "write_text", full)
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.f.close()
+
+    monkeypatch.setattr(controlfile, "open", Full, raising=False)
     code, _, err = run_cli("groom", tmp_path / "skin.obj", "-o", tmp_path / "c.xml")
     assert code == 1
     assert err.count("\n") == 1 and "c.xml: cannot write it: no space left on the device" in err

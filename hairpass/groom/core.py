@@ -22,6 +22,7 @@ from .deform import grow
 from .params import PARAMS, GroomParams, MapSpec, load_params
 from ..random import f_r, key, uniform
 from ..obj import check_pose
+from ..param import COORD_MAX
 
 SHAPE = ("length", "length_random", "bend", "bend_rolloff", "bend_random", "orientation",
          "orientation_random", "twist", "twist_rolloff", "twist_random", "comb_strength")
@@ -78,6 +79,16 @@ def _per_vertex(values: np.ndarray, pv: np.ndarray, n_vertices: int) -> np.ndarr
 
 def _check_pose(rest: Mesh, pose: Mesh):
     check_pose(rest, pose)
+
+
+def _check_grown(P: np.ndarray, what: str, prm: GroomParams, rest: Mesh):
+    """Hairs grown past the world's edge (a huge length, width of a map) are the groom's fault: say so
+    naming the groom file, before any file is written with them."""
+    far = ~(np.abs(P) <= COORD_MAX).reshape(len(P), -1).all(axis=1)
+    if far.any():
+        i = int(np.flatnonzero(far)[0])
+        raise InputError(f"{what} {i} grows beyond ±{COORD_MAX:g} (or not finite): check the lengths (and their "
+                         "maps) and the skin's size", prm.path or rest.path or None)
 
 
 def _shape(g: dict, get, vertex: np.ndarray, seed: int, streams: str = ""):
@@ -142,6 +153,7 @@ def groom(rest: Mesh, params=None, pose: Mesh | None = None) -> ControlHairs:
     bend_rolloff, twist_rolloff = get("bend_rolloff"), get("twist_rolloff")
     local = grow(length, bend, bend_rolloff, twist, twist_rolloff, orient, direction=z, bend_direction=bd)
     cvs = pose.P[pv][:, None, :].astype(np.float64) + np.einsum("nkj,nji->nki", local.astype(np.float64), Fp[pv])
+    _check_grown(cvs, "control hair", prm, rest)
 
     density_pt = get("density")
     params_out = {}
@@ -232,6 +244,7 @@ def guard_hairs(rest: Mesh, pose: Mesh, prm: GroomParams, Fr=None, Fp=None) -> H
                  bend_direction=ct + np.array([0.05, 0.0, 0.0]))
     root = lerp(pose.P.astype(np.float64))
     P = root[:, None, :] + np.einsum("nkj,nji->nki", local.astype(np.float64), F)
+    _check_grown(P, "guard hair", prm, rest)
     hairs = Hairs(
         P=P.astype(np.float32),
         width=np.tile(np.float32([q["root_width"], q["tip_width"]]), (n, 1)),

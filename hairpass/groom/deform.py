@@ -45,6 +45,9 @@ def _unit(v):
     return v / np.maximum(n, 1e-20)
 
 
+BLOCK = 65536   # hairs grown at once: the 33-sample centrelines take ~6 KB a hair while they live
+
+
 def grow(length, bend=0.0, bend_rolloff=0.0, twist=0.0, twist_rolloff=0.0, orientation=0.0,
          direction=None, bend_direction=None) -> np.ndarray:
     """(N, 4, 3) float32 Bezier CVs of N hairs in their roots' local frames, root at the origin.
@@ -58,6 +61,12 @@ def grow(length, bend=0.0, bend_rolloff=0.0, twist=0.0, twist_rolloff=0.0, orien
     """
     length = np.atleast_1d(np.asarray(length, np.float64))
     n = len(length)
+    if n > BLOCK:   # in blocks, so that memory stays flat in the number of hairs
+        per = lambda a: a if a is None or np.ndim(a) == 0 else np.asarray(a)  # noqa: E731
+        args = [per(a) for a in (bend, bend_rolloff, twist, twist_rolloff, orientation, direction, bend_direction)]
+        cut = lambda a, s: a if a is None or np.ndim(a) == 0 or len(a) != n else a[s]  # noqa: E731
+        return np.concatenate([grow(length[lo:lo + BLOCK], *[cut(a, slice(lo, lo + BLOCK)) for a in args])
+                               for lo in range(0, n, BLOCK)])
     b = np.broadcast_to(np.asarray(bend, np.float64), (n,))
     rb = np.broadcast_to(np.asarray(bend_rolloff, np.float64), (n,))
     tw = np.broadcast_to(np.asarray(twist, np.float64), (n,))

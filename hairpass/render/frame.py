@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import moderngl
 import numpy as np
 
-from .. import __version__, exr, gl, shadow
+from .. import __version__, exr, gl, limits, shadow
 from ..model import Hairs, Mesh
 from ..scene import RenderSettings, Scene
 from . import camera as camera_mod
@@ -97,6 +97,8 @@ def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, s
     max_pixels = max(1, block // (4 * n_ch))
     bounds, frags = ribbons.footprint(hairs, view, settings.min_width)
     estimate = oit.FragmentEstimate(W, H, bounds, frags)
+    limits.check("fragments", estimate.total, f"{'the still' if frame is None else f'frame {frame}'} would draw about",
+                 scene.path or None)
     tiles = oit.plan_tiles_estimated(W, H, max_pixels, capacity, estimate, settings.tile)
     return FramePlan(scene, frame, settings, hairs, skin, view, settings.layers, n_ch, capacity, tuple(tiles),
                      bounds, estimate, load_s)

@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import limits
 from ..errors import InputError
-from ..param import Parameters, param
+from ..param import COORD_MAX, Parameters, param
 
 MAX_SIDE = 16384   # the largest texture side every OpenGL 4.x driver must allow
 
@@ -31,8 +31,8 @@ class Camera(Parameters):
 
     where: ClassVar[str] = "[camera]"
 
-    position: np.ndarray = param("vec3", (0.0, 0.5, 4.0), "eye position, world space")
-    look_at: np.ndarray = param("vec3", (0.0, 0.3, 0.0), "point the camera looks at")
+    position: np.ndarray = param("vec3", (0.0, 0.5, 4.0), "eye position, world space", lo=-COORD_MAX, hi=COORD_MAX)
+    look_at: np.ndarray = param("vec3", (0.0, 0.3, 0.0), "point the camera looks at", lo=-COORD_MAX, hi=COORD_MAX)
     up: np.ndarray = param("vec3", (0.0, 1.0, 0.0), "up direction")
     fov: float = param("float", 35.0, "vertical field of view, degrees", lo=0.0, hi=180.0, lo_open=True,
                        hi_open=True)

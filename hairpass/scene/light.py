@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import limits
 from ..errors import InputError
-from ..param import Parameters, param
+from ..param import COORD_MAX, Parameters, param
 from .camera import frozen_array
 
 SHADOW_MODES = ("deep", "depth", "opacity", "none")
@@ -27,7 +27,7 @@ class Light(Parameters):
                                    "(default: light1, light2, … in the file's order)")
     type: str = param("str", "distant", "a distant light or a spot", choices=("distant", "spot"))
     direction: np.ndarray = param("vec3", (-0.4, -1.0, -0.3), "the direction the light travels")
-    position: np.ndarray = param("vec3", (0.0, 5.0, 0.0), "spot: where the light is")
+    position: np.ndarray = param("vec3", (0.0, 5.0, 0.0), "spot: where the light is", lo=-COORD_MAX, hi=COORD_MAX)
     cone_angle: float = param("float", 30.0, "spot: full cone angle, degrees", lo=0.0, hi=180.0,
                               lo_open=True)
     penumbra: float = param("float", 5.0, "spot: soft edge width, degrees (inside the cone)", lo=0.0)

@@ -28,7 +28,7 @@ class RenderSettings(Parameters):
     pool_mb: float = param(
         "float", 128.0, "fragment pool per tile, MiB (16 bytes a fragment), capped by the driver's largest storage "
         "block (llvmpipe: 128 MiB). Tiles are planned from a host estimate so that none should overflow; one "
-        "that does is split and rendered again", lo=0.0, lo_open=True)
+        "that does is split and rendered again", lo=0.01)
     tile: int = param("int", 0, "largest tile side, pixels (0: as large as the pool and the output buffer allow)",
                       lo=0)
     chunk: int = param("int", 262144, "hairs uploaded and drawn per chunk", lo=1)

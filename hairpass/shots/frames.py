@@ -156,8 +156,9 @@ def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder:
         hits = shadows.shadow_hits if shadows is not None else 0
         render.write_frame(scene, frame, out_path, ctx=ctx, hairs=hairs, shadow_cache=shadows)
         shadows_cached = shadows is not None and shadows.shadow_hits > hits
-    except HairpassError as e:
-        return FrameResult(frame, out_path, False, time.perf_counter() - t0, str(e), cached, worker,
+    except HairpassError as e:   # said with the scene's file when the error names none of its own
+        msg = str(e) if getattr(e, "path", None) is not None else f"{scene_path}: {e}"
+        return FrameResult(frame, out_path, False, time.perf_counter() - t0, msg, cached, worker,
                            gl.renderer(ctx) if ctx else "", code=code)
     except Exception as e:  # a bug, not bad input: keep the place it happened
         where = traceback.extract_tb(e.__traceback__)[-1]
