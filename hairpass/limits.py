@@ -69,8 +69,8 @@ LIMITS: dict[str, Limit] = {l.name: l for l in [
           "comp node's size); a render holds ~44 floats a pixel", "lower the resolution or the size"),
     Limit("texels", 8192 * 8192, "texels of one light's shadow map (about 12 bytes each while it is built)",
           "lower shadow_resolution"),
-    Limit("fragments", 4e9, "fragments one frame's hair may draw, as the renderer estimates them before "
-          "drawing (a 3 M hair 1080p frame draws ~3e8; llvmpipe resolves about 1e8 a second)",
+    Limit("fragments", 1e9, "fragments one frame's hair may draw, as the renderer estimates them before "
+          "drawing (the demo's hairs at 1920x1080: 78 a hair, 1.5e7 in all)",
           "check the hair widths and the camera (hair far wider than a pixel), or lower the resolution"),
     Limit("filter", 2e10, "multiply-adds of one blur (pixels × channels × kernel taps; 1080p RGBA at "
           "size 80 is 1.1e10)", "lower the blur's size", "multiply-adds"),

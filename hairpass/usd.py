@@ -9,6 +9,15 @@ Arrays go through ``Vt.*Array.FromNumpy``, never element by element.
 
 from __future__ import annotations
 
+import atexit
+import dataclasses
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -86,7 +95,20 @@ def read(path, prim: str | None = None) -> Hairs:
     """Every 4-vertex cubic Bezier BasisCurves prim of a stage (or just ``prim``) → Hairs.
 
     Counts and sizes are checked against each other, and the hairs' values like any file's
-    (:func:`hairpass.model.check_hair_values`); USD's own errors become InputErrors naming the file."""
+    (:func:`hairpass.model.check_hair_values`); USD's own errors become InputErrors naming the file.
+    The stage is opened in a reader process of its own (:class:`_ReaderProcess`): USD's crate reader
+    can crash on a damaged ``.usdc`` (the fuzz found a SIGSEGV), and that must end the read, not hairpass."""
+    path = input_file(path, "USD file")
+    if os.environ.get(IN_PROCESS) == "1":
+        return read_here(path, prim)
+    return _reader.read(path, prim)
+
+
+IN_PROCESS = "HAIRPASS_USD_IN_PROCESS"   # "1": open stages in this process (the reader process itself)
+
+
+def read_here(path, prim: str | None = None) -> Hairs:
+    """:func:`read` in this process (a damaged file may crash it)."""
     from pxr import Tf   # USD takes ~0.6 s to import: only for .usd files
 
     path = input_file(path, "USD file")
@@ -162,3 +184,75 @@ def _read(path: Path, prim: str | None) -> Hairs:
                 triangle_id=None if tid is None else tid.astype(np.int64), rand=pv("hair_rand", np.float32, ()))
         parts.append(check_hair_values(hairs, path, f"{where}: curve"))
     return Hairs.concat(parts)
+
+
+class _ReaderProcess:
+    """One ``python -m hairpass.usd --serve`` process per hairpass process, started at the first read
+    and kept: requests are JSON lines on its stdin, answers a status byte, a length and the hairs as an
+    ``.npz`` (or the error's message) on its stdout. If it dies (USD crashed on the file), the read is
+    an InputError naming the file, and the next read starts a new one."""
+
+    def __init__(self):
+        self.proc = None
+        self.lock = threading.Lock()
+
+    def _start(self):
+        env = dict(os.environ, **{IN_PROCESS: "1"})
+        self.proc = subprocess.Popen([sys.executable, "-m", "hairpass.usd", "--serve"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, env=env)
+
+    def read(self, path: Path, prim: str | None) -> Hairs:
+        with self.lock:
+            if self.proc is None or self.proc.poll() is not None:
+                self._start()
+            try:
+                self.proc.stdin.write((json.dumps({"path": str(path), "prim": prim}) + "\n").encode())
+                self.proc.stdin.flush()
+                head = self.proc.stdout.read(9)
+                payload = self.proc.stdout.read(int.from_bytes(head[1:], "little")) if len(head) == 9 else b""
+            except (BrokenPipeError, OSError):
+                head = b""
+            if len(head) < 9:
+                code = self.proc.wait()
+                self.proc = None
+                how = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit status {code}"
+                raise InputError(f"USD crashed reading it ({how}): the file is damaged, or not what its name says; "
+                                 "export it again", path)
+        if head[:1] == b"E":
+            raise InputError(payload.decode("utf-8", "replace"), path)
+        if head[:1] != b"K":
+            raise RuntimeError(f"the USD reader process failed on {path}: {payload.decode('utf-8', 'replace')}")
+        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
+            return Hairs(**{f.name: z[f.name] for f in dataclasses.fields(Hairs)}).validate()
+
+    def close(self):
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.stdin.close()
+            self.proc.wait()
+
+
+_reader = _ReaderProcess()
+atexit.register(_reader.close)
+
+
+def _serve():
+    """The reader process's loop (``python -m hairpass.usd --serve``)."""
+    out = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)   # whatever else prints to standard output (USD's diagnostics) goes to stderr
+    for line in sys.stdin:
+        job = json.loads(line)
+        try:
+            h = read_here(job["path"], job["prim"])
+            buf = io.BytesIO()
+            np.savez(buf, **{f.name: getattr(h, f.name) for f in dataclasses.fields(Hairs)})
+            status, payload = b"K", buf.getvalue()
+        except InputError as e:
+            status, payload = b"E", e.message.encode()
+        except Exception as e:   # a bug: the caller raises it as one
+            status, payload = b"X", f"{type(e).__name__}: {e}".encode("utf-8", "replace")
+        out.write(status + len(payload).to_bytes(8, "little") + payload)
+        out.flush()
+
+
+if __name__ == "__main__" and sys.argv[1:] == ["--serve"]:
+    _serve()

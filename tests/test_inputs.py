@@ -683,3 +683,23 @@ def test_a_tiny_fragment_pool_is_refused_and_render_errors_name_the_scene(tmp_pa
     with unittest.mock.patch("hairpass.render.write_frame", failing):
         r = frames.render_task(str(p), None, str(tmp_path / "o.exr"), None)
     assert not r.ok and r.message.startswith(str(p) + ": one pixel")
+
+
+def test_a_usd_file_that_crashes_usd_is_an_input_error_not_a_crash(tmp_path, hairs):
+    """Found by the fuzz (seed 7, usd case 1805): a damaged .usdc made USD's crate reader SIGSEGV, and
+    hairpass with it. Stages are opened in a reader process of their own."""
+    import subprocess
+    import sys
+
+    p = tmp_path / "h.usdc"
+    usd.write(p, hairs)
+    assert len(usd.read(p)) == len(hairs)
+    # a reader that crashes on the request (as USD did on that file): the file's fault, said in one line
+    crashing = "import os, signal, sys; sys.stdin.readline(); os.kill(os.getpid(), signal.SIGSEGV)"
+    usd._reader.close()
+    usd._reader.proc = subprocess.Popen([sys.executable, "-c", crashing], stdin=subprocess.PIPE,
+                                        stdout=subprocess.PIPE)
+    with pytest.raises(InputError) as e:
+        usd.read(p)
+    one_line(e, "h.usdc", "USD crashed reading it (signal SIGSEGV)", "export it again")
+    assert len(usd.read(p)) == len(hairs)   # and the next read starts a new reader
