@@ -108,6 +108,8 @@ def loads(text: str, path=None) -> Graph:
         raise GraphError(f"not JSON: {e.msg} (column {e.colno})", path, e.lineno) from None
     except RecursionError:
         raise GraphError("not a graph: JSON nested too deeply", path) from None
+    except ValueError as e:   # an integer of more digits than Python converts (4300)
+        raise GraphError(f"not JSON this reads: {' '.join(str(e).split())[:120]}", path) from None
     return from_dict(d, path)
 
 

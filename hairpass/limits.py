@@ -67,8 +67,8 @@ LIMITS: dict[str, Limit] = {l.name: l for l in [
           "lower the density (or the rest areas)"),
     Limit("pixels", 4096 * 4096, "pixels of one picture (a camera resolution, an EXR's data window, a "
           "comp node's size); a render holds ~44 floats a pixel", "lower the resolution or the size"),
-    Limit("texels", 8192 * 8192, "texels of one light's shadow map (about 12 bytes each while it is built)",
-          "lower shadow_resolution"),
+    Limit("texels", 8192 * 8192, "texels of a scene's shadow maps, all its lights together (about 12 bytes "
+          "each while a map is built)", "lower shadow_resolution"),
     Limit("fragments", 1e9, "fragments one frame's hair may draw, as the renderer estimates them before "
           "drawing (the demo's hairs at 1920x1080: 78 a hair, 1.5e7 in all)",
           "check the hair widths and the camera (hair far wider than a pixel), or lower the resolution"),

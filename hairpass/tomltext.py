@@ -68,6 +68,8 @@ def read(path, what: str) -> tuple[str, dict]:
         raise InputError(f"not valid TOML: {e}", path) from None
     except RecursionError:
         raise InputError("not valid TOML: nested too deeply", path) from None
+    except ValueError as e:   # an integer of more digits than Python converts (4300)
+        raise InputError(f"not valid TOML: {' '.join(str(e).split())[:120]}", path) from None
 
 
 def placed(e: InputError, path, text: str) -> InputError:

@@ -548,7 +548,7 @@ def test_the_default_limits_keep_one_input_within_a_few_gb():
     GB = 1 << 30
     assert limits.LIMITS["hairs"].default * 120 < 1 * GB              # interpolated Hairs
     assert limits.LIMITS["pixels"].default * 44 * 4 < 3 * GB          # a render's channels a pixel
-    assert limits.LIMITS["texels"].default * 12 < 1 * GB              # one light's deep map being built
+    assert limits.LIMITS["texels"].default * 12 < 1 * GB              # the deep maps being built
     assert limits.LIMITS["unpacked"].default <= 2 * GB
     assert 1920 * 1080 * 4 * (2 * 320 + 1) * 2 < limits.LIMITS["filter"].default   # a size-80 blur of 1080p
 
@@ -703,3 +703,33 @@ def test_a_usd_file_that_crashes_usd_is_an_input_error_not_a_crash(tmp_path, hai
         usd.read(p)
     one_line(e, "h.usdc", "USD crashed reading it (signal SIGSEGV)", "export it again")
     assert len(usd.read(p)) == len(hairs)   # and the next read starts a new reader
+
+
+def test_scenes_of_1000_lights_or_names_too_long_for_a_channel(tmp_path):
+    """Found by the fuzz (seed 18, render cases 2011, 4885): 1000 [[light]] tables built 1000 shadow maps
+    before the shader refused more than 16; a light named with 300 letters lost its passes (EXR channel
+    names are at most 255 bytes)."""
+    p = tmp_path / "scene.toml"
+    p.write_text(SCENE + "\n[[light]]\n" * 999)
+    with pytest.raises(InputError) as e:
+        scene.load(p)
+    one_line(e, "scene.toml:", "1000 [[light]] tables: a scene has at most 16")
+    p.write_text(SCENE.replace('name = "key"', 'name = "' + "x" * 300 + '"'))
+    with pytest.raises(InputError) as e:
+        scene.load(p)
+    one_line(e, "scene.toml:8", "at most 64")
+    p.write_text(SCENE + "shadow_resolution = 8192\n" + ("\n[[light]]\nshadow_resolution = 8192\n") * 3)
+    with pytest.raises(InputError) as e:
+        scene.load(p)
+    one_line(e, "scene.toml", "the 4 lights' shadow maps are 2.68e+08 texels", "--max-texels")
+
+
+def test_an_integer_of_5000_digits_is_an_input_error(tmp_path):
+    """Found by the fuzz (seed 18, groom case 4767): tomllib's int() stops at 4300 digits (ValueError)."""
+    with pytest.raises(InputError) as e:
+        load_params(_groom(tmp_path, "[groom]\nseed = " + "7" * 5000 + "\n"))
+    one_line(e, "groom.toml", "not valid TOML")
+    p = _graph(tmp_path, b'{"hairpass_comp": 1' + b"0" * 5000 + b', "nodes": []}')
+    with pytest.raises(InputError) as e:
+        _comp(p, tmp_path)
+    one_line(e, "graph.json", "not JSON")

@@ -30,11 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import tomltext
+from .. import limits, tomltext
 from ..errors import InputError
 from .camera import Camera
 from .hair import Hair
-from .light import Light
+from .light import MAX_LIGHTS, Light
 from .render import RenderSettings
 from .shading import Shading
 from .skin import Skin
@@ -145,6 +145,10 @@ def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
         if name != "light":
             with _keys(name):
                 sections[name] = SECTIONS[name].from_values(t, path, base)
+    if len(tables.get("light", [])) > MAX_LIGHTS:
+        raise InputError(f"{len(tables['light'])} [[light]] tables: a scene has at most {MAX_LIGHTS} (the shaders' "
+                         "HP_MAX_LIGHTS); render the lights in several scenes and add the passes in the comp",
+                         path, key=("light", MAX_LIGHTS))
     lights = []
     for i, t in enumerate(tables.get("light", [])):
         with _keys("light", i):
@@ -153,6 +157,9 @@ def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
             raise InputError(f"two lights named '{light.name}': give each [[light]] its own name", path,
                              key=("light", i, "name"))
         lights.append(light)
+    limits.check("texels", sum(l.shadow_resolution ** 2 for l in lights if l.shadow != "none"),
+                 f"the {len(lights)} lights' shadow maps are", path, fix="lower shadow_resolution or use fewer "
+                 "shadowed lights", key=("light",))
     return Scene(lights=tuple(lights), path=str(path), source_hash=_hash(tables),
                  hair=sections.get("hair", Hair()),
                  **{k: sections[k] for k in ("camera", "skin", "render", "shading") if k in sections})

@@ -8,10 +8,12 @@ import numpy as np
 
 from .. import limits
 from ..errors import InputError
-from ..param import COORD_MAX, Parameters, param
+from ..param import COORD_MAX, Parameters, param, short_repr
 from .camera import frozen_array
 
 SHADOW_MODES = ("deep", "depth", "opacity", "none")
+MAX_LIGHTS = 16     # the shaders' HP_MAX_LIGHTS (glsl/lights.glsl): a scene has at most this many lights
+MAX_NAME = 64       # a light's name is in its passes' channel names (EXR's are at most 255 bytes)
 
 
 @dataclass(frozen=True)
@@ -50,8 +52,10 @@ class Light(Parameters):
         return f"[[light]] {self.name}:" if isinstance(self.name, str) else "[[light]]"
 
     def validate(self):
-        if self.name is None or not self.name.replace("_", "").isalnum():
-            raise InputError(f"[[light]] name = {self.name!r}: use letters, digits and _ only (it names passes)")
+        if self.name is None or not self.name.replace("_", "").isalnum() or not self.name.isascii() \
+                or len(self.name) > MAX_NAME:
+            raise InputError(f"[[light]] name = {short_repr(self.name)}: use letters, digits and _ only, at most "
+                             f"{MAX_NAME} (it names passes)", key=("name",))
         if not np.linalg.norm(self.direction) > 0:
             raise InputError(f"{self._where()} direction is zero: give the direction the light travels, "
                              "e.g. [0, -1, 0]", key=("direction",))
