@@ -190,6 +190,41 @@ layers = ["tangent", "v"]
 pool_mb = 2.0
 """
 
+GROUPS_TOML = RENDER_TOML.replace("""[hair]
+control = "control.xml"
+curves = ["curves.hair"]
+opacity = [1.0, 0.5]
+""", """[[hair]]
+name = "fur"
+control = "control.xml"
+opacity = [1.0, 0.5]
+clump = 0.4
+
+[[hair]]
+name = "strands"
+curves = ["curves.hair"]
+lit_layers = true
+[hair.shading]
+ks = 0.8
+primary_exponent = 60.0
+""").replace('layers = ["tangent", "v"]', 'layers = ["tangent", "v", "lit", "cryptomatte"]')
+
+
+def _render_seed(folder: Path, files: dict) -> bytes | None:
+    """The groups scene rendered (a real frame's EXR, as the comp reads them), or None without GL."""
+    from hairpass import render, scene
+
+    folder.mkdir(parents=True, exist_ok=True)
+    for n, b in files.items():
+        (folder / n).write_bytes(b)
+    try:
+        render.write_frame(scene.load(folder / "scene.toml"), None, folder / "rendered.exr")
+    except Exception as e:   # no EGL here: the comp's seeds are the synthetic passes alone
+        print(f"fuzz: no rendered EXR seed ({type(e).__name__}: {e})", file=sys.stderr)
+        return None
+    return (folder / "rendered.exr").read_bytes()
+
+
 RIB_EXTRA = b"""##RenderMan RIB
 version 3.04
 Exposure 1.0 2.2
@@ -324,6 +359,29 @@ def build_seeds(folder: Path, real: bool = True) -> dict[str, list[Seed]]:
                                                    "control.xml": _read(folder / "rcontrol.xml"),
                                                    "curves.hair": _read(folder / "rcurves.hair")},
                                 "scene.toml", ("scene.toml",) * 6 + ("skin.obj", "control.xml", "curves.hair")))
+    # named groups of hair ([[hair]], [hair.shading]), the lit and Cryptomatte layers: a scene, a render,
+    # and the frame it renders as an EXR for the comp (the Shake and exact presets, a Cryptomatte matte)
+    group_files = {k: v for k, v in seeds["render"][0].files.items() if k != "scene.toml"}
+    group_files["scene.toml"] = GROUPS_TOML.encode()
+    seeds["render"].append(Seed("render", "groups", group_files, "scene.toml",
+                                ("scene.toml",) * 6 + ("control.xml", "curves.hair")))
+    seeds["scene"].append(Seed("scene", "groups", {"scene.toml": GROUPS_TOML.encode()}, "scene.toml"))
+    rendered = _render_seed(folder / "rendered", group_files)
+    if rendered is not None:
+        seeds["exr"].append(Seed("exr", "rendered", {"passes.exr": rendered}, "passes.exr"))
+        (folder / "rendered.exr").write_bytes(rendered)
+        for name, make in (("shake rendered", presets.shake), ("exact", presets.exact)):
+            g = make(str(folder / "rendered.exr"))
+            g["read"].set(file="passes.exr")
+            seeds["comp"].append(Seed("comp", name, {"graph.json": fileformat.dumps(g).encode(),
+                                                    "passes.exr": rendered}, "graph.json",
+                                      ("graph.json",) * 6 + ("passes.exr",)))
+        g = Graph()
+        g.add("Read", "read", file="passes.exr")
+        g.add("Cryptomatte", "pick", {"in": "read"}, names=["fur"], output="keyed")
+        seeds["comp"].append(Seed("comp", "cryptomatte", {"graph.json": fileformat.dumps(g).encode(),
+                                                         "passes.exr": rendered}, "graph.json",
+                                  ("graph.json",) * 3 + ("passes.exr",) * 2))
     if real and SHARED_DATA.is_dir():
         spot = SHARED_DATA / "spot" / "spot_triangulated.obj"
         if spot.is_file():

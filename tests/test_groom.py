@@ -39,11 +39,15 @@ def test_ids_areas_and_density_stay_the_same_on_every_frame():
     pose = Mesh(P=P, N=obj.vertex_normals(P, rest.triangles), triangles=rest.triangles, uv=rest.uv,
                 path="frame2.obj")
     a, b = groom(rest, plain()), groom(rest, plain(), pose)
-    for f in ("triangle_id", "triangles", "rest_area", "density", "vertex", "normal", "uv"):
+    for f in ("triangle_id", "triangles", "rest_area", "density", "vertex", "uv"):
         assert np.array_equal(getattr(a, f), getattr(b, f)), f
     assert np.array_equal(a.triangle_id, np.arange(len(rest.triangles)))
     assert np.allclose(b.cvs[:, 0], pose.P[b.vertex])  # roots on the frame's skin
     assert not np.allclose(a.cvs, b.cvs)
+    # the shading normal is each frame's own: the posed mesh's geometric normal (table 5.1, DESIGN)
+    assert np.allclose(b.normal, obj.vertex_normals(P, rest.triangles)[b.vertex], atol=1e-6)
+    assert np.allclose(a.normal, obj.vertex_normals(rest.P, rest.triangles)[a.vertex], atol=1e-6)
+    assert a.meta["normals"] == b.meta["normals"] == "posed"
 
 
 def test_hash_is_lowbias32():
@@ -133,7 +137,9 @@ def test_rigid_motion_moves_control_hairs_rigidly():
     b = groom(rest, {"groom": groomed}, moved(rest, R, t))
     assert np.allclose(b.cvs, a.cvs.astype(np.float64) @ R.T + t, atol=2e-6)
     assert np.allclose(b.guard.P, a.guard.P.astype(np.float64) @ R.T + t, atol=2e-6)
-    assert np.array_equal(a.normal, b.normal)  # the shading normals are the rest model's
+    # the shading normals are each pose's own: they turn with it
+    assert np.allclose(b.normal, a.normal.astype(np.float64) @ R.T, atol=1e-5)
+    assert np.allclose(b.guard.surface_normal, a.guard.surface_normal.astype(np.float64) @ R.T, atol=1e-5)
 
 
 def test_hairs_follow_a_deforming_skin():
@@ -226,6 +232,30 @@ def test_guard_hairs_are_sparse_longer_and_stable():
     g2 = groom(rest, {"guard": {"density": 200.0}}, pose).guard
     assert len(g2) == len(groom(rest, {"guard": {"density": 200.0}}).guard)  # no popping between frames
     assert groom(rest, {"guard": {"density": 0.0}}).guard is None
+
+
+def test_guard_hairs_take_the_furs_mapped_colour_where_they_grow(tmp_path):
+    """A textured [groom] colour: the guard hairs' colours follow the map as the fur's do (shaded by
+    root_shade, tip_shade), not the [guard]'s own constants; given constants still win."""
+    import skimage.io
+
+    img = np.zeros((16, 16, 3), np.uint8)
+    img[:, :8] = (230, 40, 20)    # u < 0.5 red, u > 0.5 blue
+    img[:, 8:] = (20, 60, 230)
+    skimage.io.imsave(tmp_path / "colour.png", img, check_contrast=False)
+    m = grid(11)
+    mapped = {"value": [1.0, 1.0, 1.0], "texture": str(tmp_path / "colour.png")}
+    guard = {"density": 400.0, "root_shade": 0.5, "tip_shade": 0.75}
+    ch = groom(m, {"groom": {"root_colour": mapped, "tip_colour": mapped}, "guard": guard})
+    g = ch.guard
+    u = g.surface_uv[:, 0]
+    red, blue = (u > 0.1) & (u < 0.3), (u > 0.7) & (u < 0.9)   # away from a change of colour (and the wrap)
+    assert red.sum() > 10 and blue.sum() > 10
+    assert (g.colour[red, 0, 0] > 2 * g.colour[red, 0, 2]).all() and (g.colour[blue, 0, 2] > 2 * g.colour[blue, 0, 0]).all()
+    # the fur's colour at the guard's root, blended from its triangle's corners as interpolation blends them
+    np.testing.assert_allclose(g.colour[:, 1], g.colour[:, 0] * 1.5, rtol=1e-5)   # root and tip maps equal here
+    own = groom(m, {"groom": {"root_colour": mapped}, "guard": {**guard, "root_colour": [0.1, 0.2, 0.3]}}).guard
+    assert np.allclose(own.colour[:, 0], [0.1, 0.2, 0.3])
 
 
 def test_bound_holds_every_interpolated_hair():

@@ -16,7 +16,7 @@ import numpy as np
 from .. import limits
 from ..errors import InputError
 from ..model import ControlHairs, Hairs, Mesh
-from ..obj import face_normals
+from ..obj import face_normals, vertex_normals
 from . import maps
 from .deform import grow
 from .params import PARAMS, GroomParams, MapSpec, load_params
@@ -81,6 +81,13 @@ def _check_pose(rest: Mesh, pose: Mesh):
     check_pose(rest, pose)
 
 
+def _check_guard_count(expect: np.ndarray, density: float, prm: GroomParams, rest: Mesh):
+    """The guard hairs density x rest area would grow, within the hairs limit (before any is grown)."""
+    limits.check("hairs", expect.sum(), f"[guard] density = {density:g} over this skin's rest area "
+                 f"({expect.sum() / density:.3g}) would grow", prm.path or rest.path or None,
+                 fix="lower [guard] density (0: no guard hairs)")
+
+
 def _check_grown(P: np.ndarray, what: str, prm: GroomParams, rest: Mesh):
     """Hairs grown past the world's edge (a huge length, width of a map) are the groom's fault: say so
     naming the groom file, before any file is written with them."""
@@ -125,12 +132,22 @@ def _directions(g: dict, rest: Mesh, pose: Mesh, Fr, Fp, vertex, uv, comb_streng
     return z, bend_dir
 
 
+# The control file's root attribute that says its normals are the posed mesh's (files groomed before
+# had the rest pose's; they still load and are lit as they say, see hairpass.render.sources)
+POSED = {"normals": "posed"}
+
+
 def groom(rest: Mesh, params=None, pose: Mesh | None = None) -> ControlHairs:
     """Control hairs for ``pose`` (default: the rest pose itself) of a skin groomed on ``rest``.
 
-    rest: the t-pose: rest areas, the uncombed normals saved for shading, the frames the hairs are built in.
+    rest: the t-pose: rest areas, the frames the hairs are built in.
     params: a GroomParams, a groom TOML path, a dict ``{"groom": {...}, "guard": {...}}`` or None.
     pose: an animated frame of the same topology; its normals comb the hair when ``comb_normals``.
+
+    The surface normal saved for shading (table 5.1: "the surface normal at the base of the control
+    hair; this is used for shading") is the posed mesh's own geometric normal (area-weighted, never a
+    combed ``vn``), so each frame's hair is lit where the skin is then; the file says so with the root
+    attribute ``normals="posed"`` (:data:`POSED`).
     """
     prm: GroomParams = load_params(params)
     g = prm.groom
@@ -149,6 +166,7 @@ def groom(rest: Mesh, params=None, pose: Mesh | None = None) -> ControlHairs:
     seed = g["seed"]
     length, bend, twist, orient = _shape(g, get, pv, seed)
     Fr, Fp = local_frames(rest), local_frames(pose)
+    N = vertex_normals(pose.P, pose.triangles)
     z, bd = _directions(g, rest, pose, Fr, Fp, pv, puv, get("comb_strength"))
     bend_rolloff, twist_rolloff = get("bend_rolloff"), get("twist_rolloff")
     local = grow(length, bend, bend_rolloff, twist, twist_rolloff, orient, direction=z, bend_direction=bd)
@@ -167,42 +185,46 @@ def groom(rest: Mesh, params=None, pose: Mesh | None = None) -> ControlHairs:
         for name in ("length", "bend", "twist", "orientation"):
             params_out[f"{name}_value"] = get(name)
             params_out[f"{name}_random"] = get(f"{name}_random")
+    root_colour, tip_colour = get("root_colour", 3), get("tip_colour", 3)
     ch = ControlHairs(
         triangle_id=np.arange(len(rest.triangles), dtype=np.int64),
         triangles=tri,
         density=density_pt[tri].mean(axis=1).astype(np.float32),
         rest_area=rest_areas(rest),
         cvs=cvs.astype(np.float32),
-        normal=rest.N[pv].astype(np.float32),
+        normal=N[pv].astype(np.float32),
         uv=puv.astype(np.float32),
         root_width=get("root_width"), tip_width=get("tip_width"),
-        root_colour=get("root_colour", 3), tip_colour=get("tip_colour", 3),
+        root_colour=root_colour, tip_colour=tip_colour,
         opacity=np.stack([get("root_opacity"), get("tip_opacity")], axis=1).astype(np.float32),
         vertex=pv.astype(np.int64),
         params=params_out,
-        guard=guard_hairs(rest, pose, prm, Fr, Fp),
-        meta={"seed": str(seed), "skin": rest.path, "pose": pose.path},
+        guard=guard_hairs(rest, pose, prm, Fr, Fp, N, (root_colour[tri], tip_colour[tri])),
+        meta={"seed": str(seed), "skin": rest.path, "pose": pose.path, **POSED},
     )
     return ch.validate()
 
 
-def guard_hairs(rest: Mesh, pose: Mesh, prm: GroomParams, Fr=None, Fp=None) -> Hairs | None:
+def guard_hairs(rest: Mesh, pose: Mesh, prm: GroomParams, Fr=None, Fp=None, N=None,
+                fur=None) -> Hairs | None:
     """Guard hairs (§2.2, §3.2): sparse, longer, coarser, straight to the curves (no interpolation).
 
     Count per triangle = floor(density x rest area) + 1 with probability the remainder, from the
-    triangle's own stream; roots at Nalu barycentric points; same on every frame.
+    triangle's own stream; roots at Nalu barycentric points; same on every frame. Their colours are the
+    [guard]'s, or where it gives none the fur's where each grows x its shade: ``fur`` = the [groom]'s
+    (root, tip) colours at each triangle's corners, (T, 3, 3) each (a map or paint included), blended
+    as the interpolated hairs' are.
     """
     q, g = prm.guard, prm.groom
     if q["density"] <= 0:
         return None
     Fr = local_frames(rest) if Fr is None else Fr
     Fp = local_frames(pose) if Fp is None else Fp
+    N = vertex_normals(pose.P, pose.triangles) if N is None else N
     seed = q["seed"]
     tid = np.arange(len(rest.triangles), dtype=np.int64)
     expect = q["density"] * rest_areas(rest).astype(np.float64)
-    limits.check("hairs", expect.sum(), f"[guard] density = {q['density']:g} over this skin's rest area "
-                 f"({expect.sum() / q['density']:.3g}) would grow", prm.path or rest.path or None,
-                 fix="lower [guard] density (0: no guard hairs)")
+    _check_guard_count(expect, q["density"], prm, rest)
     count = np.floor(expect).astype(np.int64) + (uniform(tid + seed, "guard_count") < (expect % 1.0))
     if count.sum() == 0:
         return None
@@ -245,12 +267,19 @@ def guard_hairs(rest: Mesh, pose: Mesh, prm: GroomParams, Fr=None, Fp=None) -> H
     root = lerp(pose.P.astype(np.float64))
     P = root[:, None, :] + np.einsum("nkj,nji->nki", local.astype(np.float64), F)
     _check_grown(P, "guard hair", prm, rest)
+    if fur is None:
+        fur = tuple(np.broadcast_to(np.asarray(g[k].value, np.float32), (len(rest.triangles), 3, 3))
+                    for k in ("root_colour", "tip_colour"))
+    colour = np.stack([np.asarray(q[k], np.float32)[None].repeat(n, 0) if q[k] is not None
+                       else (np.einsum("hk,hkc->hc", bary, fur[i][t]) * q[shade]).astype(np.float32)
+                       for i, (k, shade) in enumerate((("root_colour", "root_shade"), ("tip_colour", "tip_shade")))],
+                      axis=1)
     hairs = Hairs(
         P=P.astype(np.float32),
         width=np.tile(np.float32([q["root_width"], q["tip_width"]]), (n, 1)),
-        colour=np.tile(np.float32([q["root_colour"], q["tip_colour"]]), (n, 1, 1)),
+        colour=colour,
         opacity=np.full((n, 2), q["opacity"], np.float32),
-        surface_normal=unit(lerp(rest.N.astype(np.float64))).astype(np.float32),
+        surface_normal=unit(lerp(N.astype(np.float64))).astype(np.float32),
         surface_uv=np.einsum("hk,hkd->hd", bary, rest.uv[t]).astype(np.float32),
         triangle_id=np.full(n, -1, np.int64),
         rand=uniform(ids, "guard_length").astype(np.float32),

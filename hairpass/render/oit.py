@@ -1,6 +1,7 @@
 """Order-independent transparency: per-pixel fragment lists, rendered and resolved tile by tile.
 
-Memory is bounded: a tile's fragments go into a pool of ``capacity`` 16-byte nodes. The tiles are
+Memory is bounded: a tile's fragments go into a pool of ``capacity`` fragments (a 16-byte node and a
+4-byte coverage mask each). The tiles are
 planned from the host's estimate of each hair's fragments so that none should overflow; one whose
 fragment count (counted even past the end) still exceeds the pool is split and rendered again, so no
 fragment is ever dropped. The resolve (``glsl/render_resolve.comp.glsl``) sorts and blends each
@@ -16,11 +17,19 @@ import numpy as np
 
 from .. import glsl
 from ..errors import RenderError
-from ..gl import set_uniform
+from ..gl import max_storage_block, set_uniform
 
 log = logging.getLogger("hairpass.render")
 
-NODE_BYTES = 16
+NODE_BYTES = 16       # a node: distance, hair, v|alpha, next
+MASK_BYTES = 4        # its coverage mask (hairpass/render/subsamples.py), a buffer of its own
+FRAGMENT_BYTES = NODE_BYTES + MASK_BYTES
+
+
+def pool_capacity(ctx, pool_mb: float) -> int:
+    """Fragments a tile's pool holds: ``pool_mb`` MiB of nodes and masks, the node buffer within the
+    driver's largest storage block."""
+    return max(1, min(int(pool_mb * (1 << 20)) // FRAGMENT_BYTES, max_storage_block(ctx) // NODE_BYTES))
 
 
 @dataclass
@@ -135,13 +144,14 @@ def split(tile, pieces: int = 4):
 
 
 class FragmentLists:
-    """The heads (one uint per tile pixel), the node pool and the counter, as storage buffers."""
+    """The heads (one uint per tile pixel), the node pool, its masks and the counter, as storage buffers."""
 
     def __init__(self, ctx, max_pixels: int, capacity: int):
         self.ctx = ctx
         self.capacity = int(capacity)
         self.heads = ctx.buffer(reserve=max_pixels * 4)
         self.nodes = ctx.buffer(reserve=self.capacity * NODE_BYTES)
+        self.masks = ctx.buffer(reserve=self.capacity * MASK_BYTES)
         self.counter = ctx.buffer(reserve=4)
 
     def begin(self, tile):
@@ -153,12 +163,13 @@ class FragmentLists:
         self.heads.bind_to_storage_buffer(0)
         self.nodes.bind_to_storage_buffer(1)
         self.counter.bind_to_storage_buffer(2)
+        self.masks.bind_to_storage_buffer(4)
 
     def count(self) -> int:
         return int(np.frombuffer(self.counter.read(), np.uint32)[0])
 
     def release(self):
-        for b in (self.heads, self.nodes, self.counter):
+        for b in (self.heads, self.nodes, self.masks, self.counter):
             b.release()
 
 
@@ -166,15 +177,24 @@ class ResolvePass:
     """The compute shader that turns a tile's lists into its output channels."""
 
     def __init__(self, ctx, n_lights: int, channels: int, per_row: int, batch: int, max_pixels: int,
-                 shadowed: int = 0xFFFF, map_flags: int | None = None):
+                 shadowed: int = 0xFFFF, map_flags: int | None = None, opaque: bool = False,
+                 footprint: bool = True, extra: dict | None = None):
         """``shadowed``: a bit per light that has a shadow map (the others skip the lookup);
-        ``map_flags``: the shading maps bound (ShadingMaps.flags), compiled in; None: a uniform."""
+        ``map_flags``: the shading maps bound (ShadingMaps.flags), compiled in; None: a uniform;
+        ``opaque``: every hair's opacity is 1 (the A-buffer keeps one bit a point, not a float);
+        ``footprint``: shadow lookups over the pixel's footprint ([render] shadow_footprint); ``extra``:
+        more defines (the groups' and the optional channels', :func:`hairpass.render.frame.group_defines`)."""
         self.ctx = ctx
         self.channels = channels
         defines = {"HP_NLIGHTS": n_lights, "HP_NLIGHTS_ARRAY": max(1, n_lights), "HP_BATCH": batch,
                    "HP_HAIRS_PER_ROW": per_row, "HP_SHADOWED": int(shadowed)}
+        if opaque:
+            defines["HP_OPAQUE"] = 1
+        if not footprint:
+            defines["HP_SHADOW_POINT"] = 1
         if map_flags is not None:
             defines["HP_MAP_FLAGS"] = int(map_flags)
+        defines.update(extra or {})
         self.program = glsl.compute(ctx, "render_resolve.comp.glsl", defines=defines)
         self.out = ctx.buffer(reserve=max_pixels * channels * 4)
 

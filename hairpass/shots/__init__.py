@@ -1,7 +1,9 @@
 """Shots: the frame loop of ``hairpass render``, --resume, the hair cache and the Dask farm.
 
 ``render_shot`` is the whole command as a function: plan the frames (skipping complete ones on
-resume), render them in this process or on a farm, show progress, and say which failed.
+resume), render them in this process or on a farm, show progress, and say which failed. In this
+process, frame N's EXR is written by a writer process while frame N+1 renders
+(:mod:`hairpass.shots.writer`); a frame is reported done only once its file is in place.
 """
 
 from __future__ import annotations
@@ -90,7 +92,8 @@ def plan(scene, output, frames, resume: bool) -> tuple[list, list]:
 
 def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: bool = False,
                 workers: int = 0, scheduler: str | None = None, cache=True, progress: bool | None = None,
-                dashboard: bool = False, task=render_task, cache_size: int | None = MAX_BYTES) -> ShotResult:
+                dashboard: bool = False, task=render_task, cache_size: int | None = MAX_BYTES,
+                write_behind: bool | None = None) -> ShotResult:
     """Render ``frames`` (None: one still) of the scene at ``scene_path`` to ``output`` (a #### pattern).
 
     resume: skip frames whose EXR is already complete (:func:`check_complete`).
@@ -99,6 +102,8 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
     scheduler, say where its dashboard is. cache: True (``$XDG_CACHE_HOME/hairpass/hairs``), a folder, ":memory:", or False;
     cache_size: the cache folder's budget in bytes, least recently used entries pruned past it (None: no limit).
     progress: a tqdm bar on stderr (None: only when stderr is a terminal).
+    write_behind: write each EXR in a writer process while the next frame renders (None: when this
+    process renders two frames or more with the default task; a farm's workers write their own).
     Failed frames are in the result (``raise_for_failures`` turns them into an error); the others are written.
     """
     t0 = time.perf_counter()
@@ -133,23 +138,49 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
         else:
             log.info("%s: %.2fs on %s (%s)%s", name, r.seconds, r.worker, r.renderer,
                      f", cached {reused}" if reused else "")
+            if r.stats:
+                phases = ", ".join(f"{k[:-2]} {r.stats[k]:.2f}s" for k in r.stats if k.endswith("_s"))
+                log.info("%s phases: %s, EXR write %.2fs%s", name, phases, r.write_seconds,
+                         " (behind)" if r.written_behind else "")
 
     try:
-        if workers or scheduler:
-            with farm.client(workers, scheduler, dashboard=dashboard) as c:
-                if dashboard:
-                    link = farm.dashboard_link(c)
-                    bar.write(f"hairpass: Dask dashboard at {link}" if link else
-                              "hairpass: this Dask cluster serves no dashboard", file=sys.stderr)
-                farm.run(c, task, jobs, on_done,
-                         lambda job, msg: FrameResult(job[1], job[2], False, message=f"no worker finished it ({msg})"))
-        else:
-            for job in jobs:
-                on_done(job, task(*job))
+        _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_behind)
     finally:
         bar.close()
     result.results = [done[f] for f in todo if f in done]
     result.seconds = time.perf_counter() - t0
+    _warn_changed(result, sources)
+    return result
+
+
+def _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_behind):
+    """Run the jobs: on a farm (``workers`` local processes or a ``scheduler``), else in this process,
+    writing behind where :func:`render_shot` says; ``on_done(job, FrameResult)`` as each finishes."""
+    if workers or scheduler:
+        with farm.client(workers, scheduler, dashboard=dashboard) as c:
+            if dashboard:
+                link = farm.dashboard_link(c)
+                bar.write(f"hairpass: Dask dashboard at {link}" if link else
+                          "hairpass: this Dask cluster serves no dashboard", file=sys.stderr)
+            farm.run(c, task, jobs, on_done,
+                     lambda job, msg: FrameResult(job[1], job[2], False, message=f"no worker finished it ({msg})"))
+        return
+    from . import writer as writer_mod
+
+    if write_behind is None:
+        write_behind = task is render_task and len(jobs) > 1
+    if write_behind and not writer_mod.available():
+        log.info("write-behind needs os.memfd_create (Linux): EXRs are written in this process")
+        write_behind = False
+    if write_behind:
+        _render_writing_behind(jobs, task, on_done, writer_mod)
+    else:
+        for job in jobs:
+            on_done(job, task(*job))
+
+
+def _warn_changed(result: ShotResult, sources: dict) -> None:
+    """Say so when frames were rendered by other code than the shot started with."""
     now = code_files()
     result.changed = sorted(k for k in sources.keys() | now.keys() if sources.get(k) != now.get(k))
     other = result.other_code
@@ -159,4 +190,32 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
         log.warning("frames rendered by other hairpass code than the shot started with: %s%s; they may differ "
                     "from the others: render them again with unchanged sources", names,
                     f" (changed during the run: {files})" if result.changed else " (a worker of another version)")
-    return result
+
+
+def _render_writing_behind(jobs, task, on_done, writer_mod):
+    """Render the jobs in order, each EXR handed to one writer process; ``on_done`` once it is written."""
+    import dataclasses
+
+    pending: dict = {}    # frame -> (job, the render's FrameResult), waiting for its write
+
+    def finish(outcomes):
+        for o in outcomes:
+            job, r = pending.pop(o.key)
+            if o.ok:
+                on_done(job, dataclasses.replace(r, write_seconds=o.seconds))
+            else:
+                on_done(job, dataclasses.replace(r, ok=False, message=o.message, write_seconds=o.seconds))
+
+    with writer_mod.WriteBehind() as w:
+        try:
+            for job in jobs:
+                r = task(*job, writer=w)
+                if r.ok:
+                    pending[job[1]] = (job, r)
+                finish(w.poll())
+                if not r.ok:
+                    on_done(job, r)
+        finally:
+            finish(w.drain())
+            for job, r in list(pending.values()):   # not expected: every submit gets an outcome
+                on_done(job, dataclasses.replace(r, ok=False, message="its EXR write never reported back"))
