@@ -1086,6 +1086,20 @@ class Report:
         return "\n".join(lines)
 
 
+def _referenced(main: Path) -> list[str]:
+    """Files a comp graph's Read and Write nodes name (a mutated graph may point anywhere: an error
+    naming that file names the file the user gave)."""
+    if main.suffix != ".json":
+        return []
+    try:
+        g = json.loads(main.read_bytes())
+        return [str(n["params"]["file"]) for n in g["nodes"]
+                if isinstance(n, dict) and isinstance(n.get("params"), dict)
+                and isinstance(n["params"].get("file"), str) and n["params"]["file"]]
+    except Exception:  # noqa: BLE001 - a graph too broken to name files names none
+        return []
+
+
 def _judge(res: dict, names: list[str], d: Path) -> tuple[str, str] | None:
     """(kind, detail) of a defect, or None for a pass."""
     st = res["status"]
@@ -1148,7 +1162,7 @@ def run(cases, seed: int, readers=None, jobs: int = 2, real: bool = True, save: 
             others = [x for x in seeds[r] if x is not s and target in x.files]
             other = rng.choice(others).files[target] if others and rng.random() < 0.3 else b""
             (d / target).write_bytes(mutate(s.files[target], target, rng, other))
-            names = [n for n in s.files] + [str(d / n) for n in s.files]
+            names = [n for n in s.files] + [str(d / n) for n in s.files] + _referenced(d / s.main)
             limit = case_seconds
             if r == "runprogram":   # a stream of requests costs by its requests: a second each is the bound
                 limit += (d / s.main).read_bytes().count(b"\n")
