@@ -14,8 +14,11 @@ import time
 
 IMPORTED = time.perf_counter()   # for start-up timings where /proc is not there
 
-from . import __version__
+from . import __version__, limits
 from .errors import HairpassError
+
+DESCRIPTION = ("Short hair and fur: groom control hairs on a skin, interpolate them at render time, render "
+               "float passes and composite them. Each command below has its own --help.")
 
 # subcommand -> (module, one-line help); the contract of shared/DESIGN.md
 COMMANDS = {
@@ -32,7 +35,7 @@ COMMANDS = {
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The whole command line; ``only``: import just that subcommand's module for its options (the
     others keep their one-line help), so ``hairpass render`` does not import the compositor."""
-    p = argparse.ArgumentParser(prog="hairpass", description=__doc__.split("\n")[0].strip())
+    p = argparse.ArgumentParser(prog="hairpass", description=DESCRIPTION)
     p.add_argument("--version", action="version", version=f"hairpass {__version__}")
     p.add_argument("-v", "--verbose", action="store_true", help="say more (GL renderer, timings)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -48,6 +51,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
             sp.set_defaults(_missing=str(e))
             continue
         mod.add_arguments(sp)
+        limits.add_arguments(sp)
     return p
 
 
@@ -66,6 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser(_subcommand(argv)).parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="hairpass: %(message)s", stream=sys.stderr)
+    limits.apply_arguments(args)
     return run_guarded(lambda: importlib.import_module(args._module).run(args), args)
 
 

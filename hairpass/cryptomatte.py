@@ -114,9 +114,11 @@ def find(meta: dict, layer: str | None = None) -> tuple[str, dict[str, str]] | N
     for k, v in sorted(meta.items()):
         if k.startswith("cryptomatte/") and k.endswith("/name") and (layer is None or v == layer):
             base = k[: -len("name")]
-            try:
+            try:   # a file's header: any text at all (not JSON, not an object, nested without end)
                 names = json.loads(meta.get(base + "manifest", "{}"))
-            except ValueError:
+            except (ValueError, TypeError, RecursionError):
+                names = {}
+            if not isinstance(names, dict):
                 names = {}
             return str(v), {str(a): str(b) for a, b in names.items()}
     return None

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .files import atomic_path
-from .model import Hairs
+from .files import atomic_path, read_input
+from .model import COORD_MAX, Hairs
 
 MAGIC = b"HAIR"
 HEADER = struct.Struct("<4sIIIIff3f88s")  # 128 bytes
@@ -65,10 +65,7 @@ class HairFile:
 def read_file(path) -> HairFile:
     """Read a HAIR file exactly as stored; :class:`InputError` names the file and what is wrong."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError("no such HAIR file", path) from None
+    data = read_input(path, "HAIR file")
     if len(data) < HEADER.size:
         raise InputError(f"{len(data)} bytes: too short for the 128-byte HAIR header", path)
     magic, n_hair, n_point, flags, dseg, dthick, dtrans, r, g, b, info = HEADER.unpack_from(data)
@@ -100,10 +97,41 @@ def read_file(path) -> HairFile:
     colour = take("<f4", 3 * n_point, "colours").reshape(n_point, 3) if flags & COLOURS else None
     if off != len(data):
         raise InputError(f"{len(data) - off} bytes left over after the arrays the header declares", path)
+    _check_values(path, points, thickness, transparency, colour, dthick, dtrans, (r, g, b))
     return HairFile(points=points.astype(np.float32), segments=segments.astype(np.uint16) if segments is not None else None,
                     thickness=thickness, transparency=transparency, colour=colour, default_segments=dseg,
                     default_thickness=dthick, default_transparency=dtrans, default_colour=(r, g, b),
                     info=info.split(b"\0", 1)[0].decode("latin-1"), hair_count=n_hair)
+
+
+def _check_values(path, points, thickness, transparency, colour, dthick, dtrans, dcolour):
+    """NaN/inf points, negative or non-finite thickness, transparency outside [0, 1] and non-finite or
+    negative colours are refused (arrays and the header's defaults), naming the first bad point."""
+    def fail(what, i, v, want):
+        raise InputError(f"{what}{'' if i is None else f' of point {i}'} is {v}: it must be {want}", path)
+
+    finite = np.isfinite
+    far = ~(np.abs(points) <= COORD_MAX).all(axis=1)
+    if far.any():
+        i = int(np.flatnonzero(far)[0])
+        fail("the position", i, points[i].tolist(), f"finite and within ±{COORD_MAX:g}")
+    for what, a, d, ok, want in (
+            ("the thickness", thickness, dthick, lambda x: finite(x) & (x >= 0), "a finite number >= 0"),
+            ("the transparency", transparency, dtrans, lambda x: (x >= 0) & (x <= 1), "in [0, 1]")):
+        if a is None:
+            if not ok(np.float32(d)):
+                fail(f"the default {what[4:]} (header)", None, d, want)
+        elif not ok(a).all():
+            i = int(np.flatnonzero(~ok(a))[0])
+            fail(what, i, float(a[i]), want)
+    if colour is None:
+        if not (finite(np.float32(dcolour)) & (np.float32(dcolour) >= 0)).all():
+            fail("the default colour (header)", None, list(dcolour), "finite and >= 0")
+    else:
+        bad = ~(finite(colour) & (colour >= 0)).all(axis=1)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            fail("the colour", i, colour[i].tolist(), "finite and >= 0")
 
 
 def write_file(path, hf: HairFile):

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from .errors import InputError
+from .param import COORD_MAX
 from .random import uniform
 
 
@@ -91,6 +93,7 @@ class ControlHairs:
     params: per-point groom parameters for parameter-space interpolation, name -> (N,) or (N, k) float32
     guard: guard hairs that bypass interpolation, or None
     meta: free-form attributes written to / read from the file's root element
+    path: the file it was read from ("" if made in memory), for errors found later (interpolation)
     """
 
     triangle_id: np.ndarray
@@ -109,6 +112,7 @@ class ControlHairs:
     params: dict = field(default_factory=dict)
     guard: "Hairs | None" = None
     meta: dict = field(default_factory=dict)
+    path: str = field(default="", compare=False)
 
     @property
     def n_triangles(self) -> int:
@@ -142,6 +146,28 @@ class ControlHairs:
             g = self.guard.bound()
             lo, hi = np.minimum(lo, g[0]), np.maximum(hi, g[1])
         return np.stack([lo, hi]).astype(np.float32)
+
+
+def check_hair_values(h: "Hairs", path=None, what: str = "hair") -> "Hairs":
+    """Refuse hair read from a file (RIB, HAIR, USD) whose geometry is not finite (or beyond ±COORD_MAX),
+    whose widths are negative or whose opacities leave [0, 1]: an InputError naming the file and the
+    first bad hair."""
+    checks = (("P", "point", f"finite and within ±{COORD_MAX:g}", lambda a: ~(np.abs(a) <= COORD_MAX)),
+              ("width", "width", "finite and >= 0", lambda a: ~(np.isfinite(a) & (a >= 0))),
+              ("opacity", "opacity", "in [0, 1]", lambda a: ~((a >= 0) & (a <= 1))),
+              ("colour", "colour", "finite and >= 0", lambda a: ~(np.isfinite(a) & (a >= 0))),
+              ("surface_normal", "surface normal", "finite", lambda a: ~np.isfinite(a)),
+              ("surface_uv", "surface uv", "finite", lambda a: ~np.isfinite(a)),
+              ("rand", "random number", "in [0, 1]", lambda a: ~((a >= 0) & (a <= 1))))
+    for name, label, want, bad_of in checks:
+        a = getattr(h, name)
+        if not len(a):
+            continue
+        bad = bad_of(a).reshape(len(a), -1).any(axis=1)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InputError(f"{what} {i}: {label} {np.asarray(a[i]).tolist()} is not {want}", path)
+    return h
 
 
 @dataclass(frozen=True)

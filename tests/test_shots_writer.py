@@ -39,7 +39,7 @@ def test_a_failed_write_is_a_failed_frame_and_the_others_are_written(tmp_path):
     (out / "f.0002.exr").mkdir(parents=True)   # the rename onto a folder fails: a real OSError, in the writer
     r = shots.render_shot(scene, out / "f.####.exr", [1, 2, 3], cache=False, progress=False, write_behind=True)
     bad = {x.frame: x for x in r.failed}
-    assert list(bad) == [2] and "EXR write failed" in bad[2].message and "IsADirectoryError" in bad[2].message
+    assert list(bad) == [2] and "EXR write failed" in bad[2].message and "Is a directory" in bad[2].message
     with pytest.raises(Exception, match=r"1 of 3 frames failed: 2"):
         r.raise_for_failures()
     from hairpass.scene import load

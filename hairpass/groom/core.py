@@ -13,13 +13,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import limits
 from ..errors import InputError
 from ..model import ControlHairs, Hairs, Mesh
 from ..obj import face_normals, vertex_normals
 from . import maps
 from .deform import grow
-from .params import GroomParams, MapSpec, load_params
+from .params import PARAMS, GroomParams, MapSpec, load_params
 from ..random import f_r, key, uniform
+from ..obj import check_pose
+from ..param import COORD_MAX
 
 SHAPE = ("length", "length_random", "bend", "bend_rolloff", "bend_random", "orientation",
          "orientation_random", "twist", "twist_rolloff", "twist_random", "comb_strength")
@@ -75,12 +78,24 @@ def _per_vertex(values: np.ndarray, pv: np.ndarray, n_vertices: int) -> np.ndarr
 
 
 def _check_pose(rest: Mesh, pose: Mesh):
-    if not rest.same_topology(pose):
-        raise InputError(
-            f"topology mismatch: the frame '{pose.path or '<pose>'}' has {len(pose.P)} vertices and "
-            f"{len(pose.triangles)} triangles, the rest pose '{rest.path or '<rest>'}' has {len(rest.P)} and "
-            f"{len(rest.triangles)} (or other faces): a frame must be the rest model deformed, same vertices "
-            "in the same order")
+    check_pose(rest, pose)
+
+
+def _check_guard_count(expect: np.ndarray, density: float, prm: GroomParams, rest: Mesh):
+    """The guard hairs density x rest area would grow, within the hairs limit (before any is grown)."""
+    limits.check("hairs", expect.sum(), f"[guard] density = {density:g} over this skin's rest area "
+                 f"({expect.sum() / density:.3g}) would grow", prm.path or rest.path or None,
+                 fix="lower [guard] density (0: no guard hairs)")
+
+
+def _check_grown(P: np.ndarray, what: str, prm: GroomParams, rest: Mesh):
+    """Hairs grown past the world's edge (a huge length, width of a map) are the groom's fault: say so
+    naming the groom file, before any file is written with them."""
+    far = ~(np.abs(P) <= COORD_MAX).reshape(len(P), -1).all(axis=1)
+    if far.any():
+        i = int(np.flatnonzero(far)[0])
+        raise InputError(f"{what} {i} grows beyond ±{COORD_MAX:g} (or not finite): check the lengths (and their "
+                         "maps) and the skin's size", prm.path or rest.path or None)
 
 
 def _shape(g: dict, get, vertex: np.ndarray, seed: int, streams: str = ""):
@@ -143,7 +158,7 @@ def groom(rest: Mesh, params=None, pose: Mesh | None = None) -> ControlHairs:
 
     def get(name, components=1):
         spec: MapSpec = g[name]
-        vals = maps.evaluate(spec, rest, pv, puv, components, name)
+        vals = maps.check_range(maps.evaluate(spec, rest, pv, puv, components, name), PARAMS[name], spec, rest)
         if name in SHAPE and not spec.constant:
             vals = _per_vertex(vals, pv, V)
         return vals
@@ -156,6 +171,7 @@ def groom(rest: Mesh, params=None, pose: Mesh | None = None) -> ControlHairs:
     bend_rolloff, twist_rolloff = get("bend_rolloff"), get("twist_rolloff")
     local = grow(length, bend, bend_rolloff, twist, twist_rolloff, orient, direction=z, bend_direction=bd)
     cvs = pose.P[pv][:, None, :].astype(np.float64) + np.einsum("nkj,nji->nki", local.astype(np.float64), Fp[pv])
+    _check_grown(cvs, "control hair", prm, rest)
 
     density_pt = get("density")
     params_out = {}
@@ -208,6 +224,7 @@ def guard_hairs(rest: Mesh, pose: Mesh, prm: GroomParams, Fr=None, Fp=None, N=No
     seed = q["seed"]
     tid = np.arange(len(rest.triangles), dtype=np.int64)
     expect = q["density"] * rest_areas(rest).astype(np.float64)
+    _check_guard_count(expect, q["density"], prm, rest)
     count = np.floor(expect).astype(np.int64) + (uniform(tid + seed, "guard_count") < (expect % 1.0))
     if count.sum() == 0:
         return None
@@ -249,6 +266,7 @@ def guard_hairs(rest: Mesh, pose: Mesh, prm: GroomParams, Fr=None, Fp=None, N=No
                  bend_direction=ct + np.array([0.05, 0.0, 0.0]))
     root = lerp(pose.P.astype(np.float64))
     P = root[:, None, :] + np.einsum("nkj,nji->nki", local.astype(np.float64), F)
+    _check_grown(P, "guard hair", prm, rest)
     if fur is None:
         fur = tuple(np.broadcast_to(np.asarray(g[k].value, np.float32), (len(rest.triangles), 3, 3))
                     for k in ("root_colour", "tip_colour"))

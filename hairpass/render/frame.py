@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 import moderngl
 import numpy as np
 
-from .. import __version__, cryptomatte, exr, gl, shadow
+from .. import __version__, cryptomatte, exr, gl, limits, shadow
 from ..errors import InputError
 from ..model import Hairs, Mesh
 from ..scene import RenderSettings, Scene
@@ -160,6 +160,8 @@ def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, s
     max_pixels = max(1, block // (4 * n_ch))
     bounds, frags = ribbons.footprint(hairs, view, settings.min_width)
     estimate = oit.FragmentEstimate(W, H, bounds, frags)
+    limits.check("fragments", estimate.total, f"{'the still' if frame is None else f'frame {frame}'} would draw about",
+                 scene.path or None)
     tiles = oit.plan_tiles_estimated(W, H, max_pixels, capacity, estimate, settings.tile)
     return FramePlan(scene, frame, settings, hairs, skin, view, settings.layers, n_ch, capacity, tuple(tiles),
                      bounds, estimate, load_s, group, layout, next_P)
@@ -346,7 +348,8 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
                      tiles_redone=tstats.redone, fragments=tstats.fragments,
                      max_tile_fragments=tstats.max_fragments, estimated_fragments=p.estimate.total,
                      capacity=p.capacity, renderer=renderer)
-    log.info("frame %s: %d hairs, %d tiles (%d redone), %d fragments, %.2f s (%s)", frame, len(p.hairs),
+    log.info("%s: %d hairs, %d tiles (%d redone), %d fragments, %.2f s (%s)",
+             "still" if frame is None else f"frame {frame}", len(p.hairs),
              tstats.tiles, tstats.redone, tstats.fragments, t_hair - t0, renderer)
     return exr.Image(layers, meta)
 

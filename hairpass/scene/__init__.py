@@ -26,16 +26,17 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import tomllib
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .. import limits, tomltext
 from ..errors import InputError
 from .camera import Camera
 from .hair import Hair
-from .light import Light
+from .light import MAX_LIGHTS, Light
 from .render import RenderSettings
 from .shading import Shading
 from .skin import Skin
@@ -155,18 +156,27 @@ def _light_name(table, i: int) -> str:
     return name if isinstance(name, str) and name else f"light{i + 1}"
 
 
+@contextmanager
+def _keys(*table):
+    """An InputError raised inside has its key (relative to the table) prefixed with the table's path."""
+    try:
+        yield
+    except InputError as e:
+        if e.key is not None and e.key[:len(table)] != table:
+            e.key = table + tuple(e.key)
+        elif e.key is None:
+            e.key = table
+        raise
+
+
 def load(path) -> Scene:
     """Read and validate a scene file."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError("no such scene file", path)
+    text, raw = tomltext.read(path, "scene file")
     try:
-        raw = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"not valid TOML: {e}", path) from e
-    except UnicodeDecodeError as e:
-        raise InputError("not a text file", path) from e
-    return from_dict(raw, path)
+        return from_dict(raw, path)
+    except InputError as e:
+        raise tomltext.placed(e, path, text) from None
 
 
 def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
@@ -176,27 +186,43 @@ def from_dict(raw: dict, path: Path | str = "<scene>") -> Scene:
     tables: dict = {}
     for name, table in raw.items():
         if name not in SECTIONS:
-            raise InputError(f"unknown section [{name}] (known: {', '.join(SECTIONS)})", path)
+            raise InputError(f"unknown section [{name}] (known: {', '.join(SECTIONS)})", path, key=(name,))
         if name == "light":
             lights = table if isinstance(table, list) else [table]
-            tables[name] = [Light.read_table(t, path, f"[[light]] {_light_name(t, i)}:")
-                            for i, t in enumerate(lights)]
+            tables[name] = []
+            for i, t in enumerate(lights):
+                with _keys("light", i):
+                    tables[name].append(Light.read_table(t, path, f"[[light]] {_light_name(t, i)}:"))
         elif name != "hair":   # read below, over the scene's [shading]
-            tables[name] = SECTIONS[name].read_table(table, path)
+            with _keys(name):
+                tables[name] = SECTIONS[name].read_table(table, path)
     for name in ALWAYS:
         tables.setdefault(name, SECTIONS[name].read_table({}, path))
     groups: list[Hair] = []
     if "hair" in raw:
-        hair_tables, groups = _hair_tables(raw["hair"], tables["shading"], path, base)
+        with _keys("hair"):
+            hair_tables, groups = _hair_tables(raw["hair"], tables["shading"], path, base)
         tables["hair"] = hair_tables if isinstance(raw["hair"], list) else hair_tables[0]
-    sections = {name: SECTIONS[name].from_values(t, path, base) for name, t in tables.items()
-                if name not in ("light", "hair")}
+    sections = {}
+    for name, t in tables.items():
+        if name not in ("light", "hair"):
+            with _keys(name):
+                sections[name] = SECTIONS[name].from_values(t, path, base)
+    if len(tables.get("light", [])) > MAX_LIGHTS:
+        raise InputError(f"{len(tables['light'])} [[light]] tables: a scene has at most {MAX_LIGHTS} (the shaders' "
+                         "HP_MAX_LIGHTS); render the lights in several scenes and add the passes in the comp",
+                         path, key=("light", MAX_LIGHTS))
     lights = []
     for i, t in enumerate(tables.get("light", [])):
-        light = Light.from_values({**t, "name": _light_name(t, i)}, path, base)
+        with _keys("light", i):
+            light = Light.from_values({**t, "name": _light_name(t, i)}, path, base)
         if any(x.name == light.name for x in lights):
-            raise InputError(f"two lights named '{light.name}'", path)
+            raise InputError(f"two lights named '{light.name}': give each [[light]] its own name", path,
+                             key=("light", i, "name"))
         lights.append(light)
+    limits.check("texels", sum(l.shadow_resolution ** 2 for l in lights if l.shadow != "none"),
+                 f"the {len(lights)} lights' shadow maps are", path, fix="lower shadow_resolution or use fewer "
+                 "shadowed lights", key=("light",))
     digest = {name: t if name in ("light", "hair") else _table(SECTIONS[name], t) for name, t in tables.items()}
     return Scene(lights=tuple(lights), path=str(path), source_hash=_hash(digest),
                  hair=groups[0] if groups else Hair(),
