@@ -119,10 +119,11 @@ def shake(input_pattern, lights: list[str] | None = None, skin: str | None = Non
 
     ``lights`` and ``skin`` ("lights", "mean", "none") are read from the first input file's layer
     names when not given. Node names: ``read``, ``colour`` and ``colour_un`` (its Unpremultiply), per
-    light ``diffuse_<l>``, ``specular_<l>``, ``shadow_<l>`` (shuffles), ``shadow_<l>_un``,
-    ``diffuse_colour_<l>`` (Multiply), ``light_<l>`` (Add), ``bright_<l>`` (the Brightness masked by
-    the shadow), ``hair`` (the lights' sum), ``skin_bright_<l>`` (or ``skin_bright``) for the skin,
-    and ``over`` (the output).
+    light ``diffuse_<l>``, ``specular_<l>``, ``shadow_<l>`` (shuffles), ``diffuse_gain_<l>`` and
+    ``specular_gain_<l>`` (Grades: the light's colour and gain on each lobe, identity by default),
+    ``shadow_<l>_un``, ``diffuse_colour_<l>`` (Multiply), ``light_<l>`` (Add), ``bright_<l>`` (the
+    Brightness masked by the shadow), ``hair`` (the lights' sum), ``skin_bright_<l>`` (or
+    ``skin_bright``) for the skin, ``skin_gain`` (a Brightness, 1 by default), and ``over`` (the output).
     """
     lights, skin = _inputs(input_pattern, lights, skin)
     g = Graph()
