@@ -112,14 +112,16 @@ def fig_noise(size=256):
     sh = Shading()
     ys, xs = np.mgrid[0:size, 0:size]
     uv = np.stack([(xs + 0.5) / size, 1 - (ys + 0.5) / size], -1).astype(F) * F(0.25)   # a quarter of uv space
-    lo = shading.value_noise(uv * F(sh.noise_low_frequency * 4), 0)
-    hi = shading.value_noise(uv * F(sh.noise_high_frequency / 4), 1)
-    k = shading.colour_noise(uv, (sh.noise_low_frequency * 4, sh.noise_high_frequency / 4),
-                             (sh.noise_low_weight, sh.noise_high_weight), 0)
-    base = np.array([0.40, 0.30, 0.20], F)
-    panels = [label(to_png(np.repeat(lo[..., None], 3, -1)), f"low: {sh.noise_low_frequency * 4:g} cells/uv"),
-              label(to_png(np.repeat(hi[..., None], 3, -1)), f"high: {sh.noise_high_frequency / 4:g} cells/uv"),
-              label(to_png(base * k[..., None]), "colour x both factors")]
+    freq = (sh.noise_low_frequency * 4, sh.noise_high_frequency / 4)
+    lo, hi = shading.colour_noise(uv, freq, 0)
+    root, tip = np.array([0.55, 0.42, 0.28], F), np.array([0.25, 0.17, 0.10], F)
+    v = np.full(uv.shape[:-1], 0.5, F)    # every pixel the hair's middle: what the noise alone does
+    c = shading.hair_colour_at(root, tip, v, uv, np.full_like(v, 0.5), freq,
+                               (sh.noise_low_weight, sh.noise_high_weight), 0, 0.0)
+    panels = [label(to_png(np.repeat(lo[..., None], 3, -1)), f"low: {freq[0]:g} cells/uv"),
+              label(to_png(np.repeat(hi[..., None], 3, -1)), f"high: {freq[1]:g} cells/uv"),
+              label(to_png(np.broadcast_to((root + tip) / 2, c.shape).copy()), "root-tip blend at v = 0.5"),
+              label(to_png(c), "palette mixed in by the weights")]
     row(panels).save(OUT / "shading_noise.png")
 
 
