@@ -67,3 +67,15 @@ def test_mutations_are_the_same_for_a_seed():
     a = [fuzzlib.mutate(data, "skin.obj", random.Random(f"7:{i}")) for i in range(50)]
     b = [fuzzlib.mutate(data, "skin.obj", random.Random(f"7:{i}")) for i in range(50)]
     assert a == b and len(set(a)) > 30 and all(len(x) < fuzzlib.MAX_INPUT for x in a)
+
+
+def test_an_error_naming_the_file_a_graph_reads_names_a_file(tmp_path):
+    """A mutated comp graph may point its Read anywhere; an error naming that file names the user's file."""
+    import json
+    g = tmp_path / "graph.json"
+    g.write_text(json.dumps({"hairpass_comp": 1, "output": "read", "nodes": [
+        {"name": "read", "type": "Read", "params": {"file": "../elsewhere/x.exr"}, "inputs": {}}]}))
+    names = ["graph.json"] + fuzzlib._referenced(g)
+    assert fuzzlib._judge({"status": "error", "msg": "../elsewhere/x.exr: not a readable EXR file"},
+                          names, tmp_path) is None
+    assert fuzzlib._referenced(tmp_path / "scene.toml") == []
