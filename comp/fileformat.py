@@ -88,8 +88,8 @@ def from_dict(d, path=None) -> Graph:
         except GraphError as e:
             raise err(e.message) from None
     out = d.get("output")
-    if out is not None and not isinstance(out, str):
-        raise err("'output' must be a node name")
+    if out is not None and (not isinstance(out, str) or not out):
+        raise err(f"'output' must be a node name, got {out!r}")
     if out is None and not g.nodes:
         raise err("the graph has no nodes: nothing to compute")
     if out is not None:

@@ -417,6 +417,8 @@ class Graph:
         for a quick look (spatial parameters scale with it).
         """
         name = name or self.output
+        if not name:
+            raise GraphError("the graph has no output node: name one (Graph.output, or the file's 'output')")
         if not (0 < proxy <= 1):
             raise GraphError(f"proxy {proxy} must be in (0, 1]")
         self.check(name)
