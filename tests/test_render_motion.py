@@ -132,3 +132,52 @@ def test_motion_blur_spreads_a_moving_hair_over_its_path_and_keeps_its_coverage(
     ramp = lambda e: int(((e > 0.02) & (e < 0.98)).sum())
     assert ramp(edge0) <= 2 and ramp(edge1) == pytest.approx(10, abs=2)
     assert blur.meta["motionSamples"] == 16
+
+
+def test_the_skin_moves_in_the_motion_layer_and_blends_with_the_hair_by_coverage(gl, monkeypatch):
+    """The skin's motion where it shows: a plane parallel to the image at distance 4.5 moved by
+    ΔX world units a frame moves f·ΔX/4.5 pixels (f the focal length in pixels); where hair covers a
+    part A of the pixel, the layer is A·hair + (1 − A)·skin; a still, 0; the last frame, the step before."""
+    n = 8.0
+    sc = replace(make_scene(layers=["motion"]), skin=Skin(obj="skin.####.obj"))
+    px = px_world(sc)
+    vertical = lambda f: [Hairs.from_arrays(np.array([straight([-0.2 + n * px * f, -0.5, 0.0],
+                                                               [-0.2 + n * px * f, 0.5, 0.0])], np.float32),
+                                            width=[0.05, 0.05], opacity=[1.0, 1.0]), Hairs.empty()]
+    load = lambda scene, f: vertical(f)
+    dX = 10.0 * px                                        # world units a frame, the plane at z = -0.5
+    skins = {f: skin_quad(-1.5 + dX * f) for f in range(1, 4)}
+    from hairpass.render import sources
+    monkeypatch.setattr(sources, "load_skin", lambda scene, f=None: skins[f] if f in skins else
+                        (_ for _ in ()).throw(InputError(f"no skin for frame {f}")))
+    img = render_frame(sc, 2, gl, loader=load)
+    m, A, skin_a = img.layers["motion"], img.layers[""][..., 3], img.layers["skin"][..., 3]
+    expect = make_view(sc.camera).focal_px * dX / 4.5   # ~8.9 px: farther than the hair, less than 10
+    only_skin = (A == 0) & (skin_a > 0.999)
+    assert only_skin.sum() > 500
+    assert np.abs(m[only_skin][:, 0] - expect).max() < 1e-3 and np.abs(m[only_skin][:, 1]).max() < 1e-3
+    hair_px = n                                        # the hair, at the origin's distance
+    part = (A > 0.05) & (skin_a > 0.999)
+    assert part.sum() >= 40 and A[part].max() > 0.7    # the hair's pixels, 1.5 px wide over 2 columns
+    blend = A[part] * hair_px + (1 - A[part]) * expect
+    assert np.abs(m[part][:, 0] - blend).max() < 0.05
+    assert np.all(m[(A == 0) & (skin_a == 0)] == 0)    # nothing there, no motion
+    last = render_frame(sc, 3, gl, loader=load).layers   # no skin for frame 4: the step before
+    there = (last[""][..., 3] == 0) & (last["skin"][..., 3] > 0.999)
+    assert there.sum() > 500 and np.abs(last["motion"][there][:, 0] - expect).max() < 1e-3
+    blurred = render_frame(replace(sc, render=replace(sc.render, motion_samples=4)), 2, gl, loader=load).layers
+    inside = (blurred[""][..., 3] == 0) & (blurred["skin"][..., 3] > 0.999)   # motion blur: the same velocity
+    assert inside.sum() > 500 and np.abs(blurred["motion"][inside][:, 0] - expect).max() < 1e-3
+    monkeypatch.setattr(sources, "load_skin", lambda scene, f=None: skins[2])   # a still: no neighbours
+    still = render_frame(sc, None, gl, loader=lambda scene, f: vertical(2)).layers["motion"]
+    assert np.all(still == 0)
+
+
+def test_a_skin_whose_mesh_changes_between_frames_is_an_error_for_the_motion_layer(gl, monkeypatch):
+    sc = replace(make_scene(layers=["motion"]), skin=Skin(obj="skin.####.obj"))
+    quad = skin_quad(-1.5)
+    tri = Mesh(quad.P[:3], quad.N[:3], quad.triangles[:1], quad.uv[:1]).validate()
+    from hairpass.render import sources
+    monkeypatch.setattr(sources, "load_skin", lambda scene, f=None: quad if f == 1 else tri)
+    with pytest.raises(InputError, match="skin of frames 1 and 2 differs"):
+        render_frame(sc, 1, gl, loader=shot(sc))

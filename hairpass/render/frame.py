@@ -57,7 +57,8 @@ class FramePlan:
     (:func:`ribbons.footprint`); estimate: where the fragments will be; load_s: seconds spent loading;
     group: (H,) uint16 each hair's group, or None for a scene of one; layout: where the optional
     channels go (:class:`passes.Layout`); next_P: (H, 4, 3) float32 the hairs' control points on the
-    next frame (the motion layer), or None.
+    next frame (the motion layer), or None; skin_next: (V, 3) float32 the skin's vertices on the next
+    frame (the motion layer, where the scene has a skin), or None.
     """
 
     scene: Scene
@@ -76,6 +77,7 @@ class FramePlan:
     group: np.ndarray | None = None
     layout: passes.Layout | None = None
     next_P: np.ndarray | None = None
+    skin_next: np.ndarray | None = None
 
     @property
     def resolution(self) -> tuple[int, int]:
@@ -132,13 +134,36 @@ def next_frame_points(scene, frame, hairs: Hairs, loader) -> np.ndarray:
     return hairs.P
 
 
+def next_skin_points(scene, frame, skin: Mesh | None) -> np.ndarray | None:
+    """(V, 3) float32 the skin's vertices on the next frame (the motion layer): the next frame's pose;
+    on the last frame the step from the previous one carried on; on a still the vertices themselves.
+    None without a skin. A neighbour whose mesh differs from this frame's is an error naming both."""
+    if skin is None:
+        return None
+    if frame is None:
+        return skin.P
+    for step in (1, -1):
+        try:
+            other = sources.load_skin(scene, frame + step)
+        except (InputError, FileNotFoundError):
+            continue
+        if other is None:
+            break
+        if not other.same_topology(skin):
+            raise InputError(f"the skin of frames {frame} and {frame + step} differs in its vertices or faces: "
+                             f"the motion layer needs the same mesh on neighbouring frames", scene.path or None)
+        return other.P if step == 1 else (2 * skin.P - other.P).astype(np.float32)
+    return skin.P
+
+
 def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, scale: int = 1,
-         settings: RenderSettings | None = None, loader=None, next_P: np.ndarray | None = None) -> FramePlan:
+         settings: RenderSettings | None = None, loader=None, next_P: np.ndarray | None = None,
+         skin_next: np.ndarray | None = None) -> FramePlan:
     """The :class:`FramePlan` of ``frame``: its hair and skin loaded unless given (``hairs``: a Hairs
     or one per group; ``loader(scene, frame)`` gives one Hairs per group, default
     :func:`sources.load_groups`); ``window``, ``scale``, ``settings`` as :func:`render_frame`'s;
-    ``next_P`` the hairs on the next frame (the motion layer), else loaded when it is asked for.
-    Reads ``ctx``'s limits, makes no GL object."""
+    ``next_P`` the hairs on the next frame (the motion layer), else loaded when it is asked for;
+    ``skin_next`` the same for the skin's vertices. Reads ``ctx``'s limits, makes no GL object."""
     settings = settings or scene.render
     loader = loader or sources.load_groups
     t0 = time.perf_counter()
@@ -149,6 +174,8 @@ def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, s
         skin = sources.load_skin(scene, frame)
     if passes.MOTION in settings.layers and next_P is None:
         next_P = next_frame_points(scene, frame, hairs, loader)
+    if passes.MOTION in settings.layers and skin_next is None:
+        skin_next = next_skin_points(scene, frame, skin)
     load_s = time.perf_counter() - t0
     view = camera_mod.make_view(scene.camera, window, scale)
     W, H = view.resolution
@@ -164,7 +191,7 @@ def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, s
                  scene.path or None)
     tiles = oit.plan_tiles_estimated(W, H, max_pixels, capacity, estimate, settings.tile)
     return FramePlan(scene, frame, settings, hairs, skin, view, settings.layers, n_ch, capacity, tuple(tiles),
-                     bounds, estimate, load_s, group, layout, next_P)
+                     bounds, estimate, load_s, group, layout, next_P, skin_next)
 
 
 @dataclass
@@ -266,7 +293,7 @@ def draw_skin(ctx, p: FramePlan, objs: FrameObjects) -> dict:
     the scene has a ``[skin]`` but the frame's mesh has no triangles)."""
     scene = p.scene
     layers = render_skin(ctx, SkinInputs(p.skin, p.view, objs.depth, objs.shading, p.settings.skin_samples,
-                                         p.settings.shadow_footprint))
+                                         p.settings.shadow_footprint, p.skin_next))
     if scene.skin is not None and not layers:
         W, H = p.resolution
         layers = {"skin": np.zeros((H, W, 4), np.float32)}
@@ -354,11 +381,12 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
     return exr.Image(layers, meta)
 
 
-def _render_once(ctx, scene, frame, hairs, skin, *, window, scale, settings, shadow_cache, loader, next_P=None):
+def _render_once(ctx, scene, frame, hairs, skin, *, window, scale, settings, shadow_cache, loader, next_P=None,
+                 skin_next=None):
     """One picture of the frame's hair and skin: (plan, the resolve's channels, the skin's layers, the
     tiles' statistics, (skin seconds, hair seconds))."""
     p = plan(ctx, scene, frame, hairs=hairs, skin=skin, window=window, scale=scale, settings=settings,
-             loader=loader, next_P=next_P)
+             loader=loader, next_P=next_P, skin_next=skin_next)
     with allocate(ctx, p, shadow_cache) as objs:
         t_skin0 = time.perf_counter()
         skin_layers = draw_skin(ctx, p, objs)
@@ -406,16 +434,18 @@ def _render_blurred(ctx, scene, frame, hairs, skin, *, window, scale, settings, 
                              scene.path or None)
     one = replace(settings, motion_samples=1)
     parts = [hairs] if group is None else [hairs.take(group == g) for g in range(len(scene.hair_groups))]
-    velocity = None
-    if passes.MOTION in settings.layers:   # the frame's velocity, carried with the moved hair
+    velocity = skin_velocity = None
+    if passes.MOTION in settings.layers:   # the frame's velocity, carried with the moved hair and skin
         velocity = next_frame_points(scene, frame, hairs, loader) - hairs.P
+        if skin is not None:
+            skin_velocity = next_skin_points(scene, frame, skin) - skin.P
     acc = skin_acc = depth = None
     times = [0.0, 0.0]
     stats = oit.TileStats()
     for t in shutter_times(settings):
         step = 1 if t >= 0 else -1
         got, sign = (sides[step], 1.0) if sides[step] is not None else (sides[-step], -1.0)
-        P_t, skin_t, next_P = hairs.P, skin, None
+        P_t, skin_t, next_P, skin_next = hairs.P, skin, None, None
         if got is not None:
             u = sign * abs(float(t))
             P_t = _moved(hairs.P, got[0].P, u)
@@ -423,10 +453,12 @@ def _render_blurred(ctx, scene, frame, hairs, skin, *, window, scale, settings, 
                 skin_t = replace(skin, P=_moved(skin.P, got[1].P, u))
         if velocity is not None:
             next_P = (P_t + velocity).astype(np.float32)
+        if skin_velocity is not None:
+            skin_next = (skin_t.P + skin_velocity).astype(np.float32)
         moved = [replace(h, P=P_t[group == g] if group is not None else P_t) for g, h in enumerate(parts)]
         p, out, skin_layers, ts, tt = _render_once(ctx, scene, frame, moved, skin_t, window=window, scale=scale,
                                                    settings=one, shadow_cache=shadow_cache, loader=loader,
-                                                   next_P=next_P)
+                                                   next_P=next_P, skin_next=skin_next)
         d = out[..., passes.HAIR["depth"][0]].copy()
         depth = d if depth is None else np.where((depth == 0) | ((d > 0) & (d < depth)), d, depth)
         acc = out.astype(np.float64) if acc is None else acc + out

@@ -31,6 +31,7 @@ DATA = ("tangent", "position", "normal", "v", "shading")
 PER_LIGHT_LAYERS = {"diffuse": (0, 3), "specular": (3, 3), "shadow": (6, 1)}
 LIT = 6   # per light: lit_diffuse rgb, lit_specular rgb
 MOTION = "motion"
+SKIN_MOTION = "skin.motion"   # the skin pass's motion among its arrays: merged into MOTION, not a layer
 
 
 def channels(n_lights: int) -> int:
@@ -127,6 +128,20 @@ def crypto_names(scene) -> list[str]:
     return [g.name for g in scene.hair_groups] + (["skin"] if scene.skin is not None else [])
 
 
+def _motion(hair: np.ndarray, at: int, skin_motion: np.ndarray | None, skin: np.ndarray | None) -> np.ndarray:
+    """The motion layer, a vector per pixel (not premultiplied): the mean of what the pixel shows,
+    weighted as the comp sees it — the hair's Σ w·Δ (its weights sum to A) and the skin's Δ with the
+    skin's coverage under the hair, (1 − A)·skin.A — divided by their total weight; 0 where nothing is."""
+    A = hair[..., 3:4]
+    m = hair[..., at:at + 2]
+    total = A
+    if skin_motion is not None and skin is not None:
+        w = np.clip(1.0 - A, 0.0, None) * skin[..., 3:4]
+        m = m + w * skin_motion
+        total = A + w
+    return np.divide(m, total, out=np.zeros(m.shape, np.float32), where=total > 0).astype(np.float32)
+
+
 def split_layers(scene, hair: np.ndarray, skin: dict, extra, layout: Layout | None = None) -> dict[str, np.ndarray]:
     """Layers (row 0 at the top) from the resolve's (H, W, C) (row 0 at the top already: the hair
     layers are views of it, not copies) and the skin's arrays (GL orientation: flipped here)."""
@@ -150,12 +165,10 @@ def split_layers(scene, hair: np.ndarray, skin: dict, extra, layout: Layout | No
             name = layout.groups[g]
             layers[f"lit_diffuse_{l.name}_{name}"] = hair[..., c0:c0 + 3]
             layers[f"lit_specular_{l.name}_{name}"] = hair[..., c0 + 3:c0 + 6]
-    if layout.motion >= 0:
-        A = hair[..., 3:4]
-        m = hair[..., layout.motion:layout.motion + 2]
-        layers[MOTION] = np.divide(m, A, out=np.zeros_like(m), where=A > 0)   # a vector per pixel, not premultiplied
     for name, a in skin.items():
         layers[name] = flip(a)
+    if layout.motion >= 0:
+        layers[MOTION] = _motion(hair, layout.motion, layers.pop(SKIN_MOTION, None), layers.get("skin"))
     if layout.crypto >= 0:
         cover = [hair[..., layout.crypto + g] for g in range(len(layout.groups))]
         if "skin" in layers:   # what the comp sees of the skin: its coverage under the hair's (A may pass

@@ -30,6 +30,7 @@ from .. import gl, glsl
 from ..model import Mesh
 from ..obj import vertex_normals
 from .camera import View
+from .passes import SKIN_MOTION as MOTION
 from .uniforms import ShadingInputs
 
 log = logging.getLogger("hairpass.render")
@@ -49,7 +50,8 @@ class SkinInputs:
     depth texture the pass fills (the holdout the hair is tested against); shading: the lights, maps
     and shadow maps it is shaded with; samples: per pixel of the layers, as asked (``[render]
     skin_samples``; clamped to the driver's most); footprint: the shadow lookups average over the
-    pixel's footprint on the skin (``[render] shadow_footprint``).
+    pixel's footprint on the skin (``[render] shadow_footprint``); next_P: (V, 3) float32 the mesh's
+    vertices on the next frame, or None (the motion layer: the pass then also returns :data:`MOTION`).
     """
 
     mesh: Mesh | None
@@ -58,6 +60,7 @@ class SkinInputs:
     shading: ShadingInputs
     samples: int
     footprint: bool = True
+    next_P: np.ndarray | None = None
 
     @property
     def lights(self):
@@ -101,7 +104,9 @@ def _vao(ctx, prog, vbo):
 
 def render_skin(ctx, inputs: SkinInputs) -> dict:
     """Render the skin; fill ``inputs.depth`` (the holdout) and return its layers, GL orientation:
-    ``skin`` (H, W, 4), ``skin_<light>`` (H, W, 3), ``skin_shadow_<light>`` (H, W, 1)."""
+    ``skin`` (H, W, 4), ``skin_<light>`` (H, W, 3), ``skin_shadow_<light>`` (H, W, 1); with
+    ``inputs.next_P`` also :data:`MOTION` (H, W, 2), the pixels the skin seen moves by to the next frame
+    (its outline's outer pixels: their covered neighbours' mean, as the shadow's)."""
     W, H = inputs.view.resolution
     mesh = inputs.mesh
     if mesh is None or len(mesh.triangles) == 0:
@@ -127,6 +132,8 @@ def render_skin(ctx, inputs: SkinInputs) -> dict:
         objects += [fbo, *targets]
         cover_vao = _cover_vao(ctx, inputs, vbo, objects)
         _draw(ctx, prog, vao, fbo, targets, lights, group, out, cover_vao)
+        if inputs.next_P is not None:
+            out[MOTION] = render_motion(ctx, mesh, inputs.next_P, inputs.view, objects)
         if samples > 1:
             _outline(out, _coverage(ctx, inputs.view.resolution, cover_vao, samples, objects))
     finally:
@@ -134,6 +141,32 @@ def render_skin(ctx, inputs: SkinInputs) -> dict:
         for obj in reversed(objects):
             obj.release()
     return out
+
+
+def render_motion(ctx, mesh: Mesh, next_P: np.ndarray, view: View, objects: list) -> np.ndarray:
+    """(H, W, 2) float32, GL orientation: the pixels the nearest skin at each pixel's centre moves by
+    from ``mesh`` to ``next_P`` (its vertices on the next frame), 0 where no skin is; measured as the
+    hair's motion is (``glsl/render_skin_motion.*.glsl``). Its own depth buffer: the nearest surface,
+    as the skin pass shows. The GL objects go into ``objects``."""
+    if next_P.shape != mesh.P.shape:
+        raise ValueError(f"next_P is {next_P.shape}, the mesh's vertices {mesh.P.shape}")
+    W, H = view.resolution
+    tri = mesh.triangles.reshape(-1)
+    vbo = ctx.buffer(np.concatenate([mesh.P[tri], next_P[tri]], axis=1).astype(np.float32).tobytes())
+    prog = glsl.program(ctx, vertex="render_skin_motion.vert.glsl", fragment="render_skin_motion.frag.glsl")
+    vao = ctx.vertex_array(prog, [(vbo, "3f 3f", "in_position", "in_next")])
+    target = ctx.texture((W, H), 4, dtype="f4")
+    depth = ctx.depth_renderbuffer((W, H))
+    fbo = ctx.framebuffer(color_attachments=[target], depth_attachment=depth)
+    objects += [vbo, prog, vao, target, depth, fbo]
+    gl.set_uniform(prog, "hp_view_proj", view.view_proj)
+    gl.set_uniform(prog, "hp_resolution", (float(W), float(H)))
+    fbo.use()
+    fbo.viewport = (0, 0, W, H)
+    fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+    ctx.depth_func = "<"
+    vao.render(moderngl.TRIANGLES)
+    return np.frombuffer(target.read(), np.float32).reshape(H, W, 4)[..., :2].copy()
 
 
 def _program(ctx, inputs: SkinInputs, vbo, group: int, objects: list):
@@ -207,7 +240,7 @@ def _outline(out: dict, cover: np.ndarray) -> None:
     k_in, k_out = cover[inner][:, None], cover[outer][:, None]
     fill = k_out / np.maximum(count, 1.0)
     for name, layer in out.items():
-        if name.startswith("skin_shadow_"):
+        if name.startswith("skin_shadow_") or name == MOTION:   # not premultiplied
             mean = (layer[ny, nx] * w[..., None]).sum(axis=1) / np.maximum(count, 1.0)
             layer[outer] = mean
             continue
