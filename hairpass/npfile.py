@@ -37,6 +37,8 @@ def _header(f, path, where: str):
     if dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None \
             or dtype.kind not in "biuf":
         raise InputError(f"{where}holds {dtype} values: only plain numbers (bool, int, float) are read", path)
+    if any(not isinstance(n, int) or n < 0 for n in shape):
+        raise InputError(f"{where}its header declares the shape {_one_line(shape)[:80]}: sizes are integers >= 0", path)
     return shape, fortran, dtype
 
 

@@ -138,14 +138,18 @@ def test_groom_npy_maps_are_checked(tmp_path, array, says):
     one_line(e, "len.npy", says)
 
 
-def test_a_npy_header_that_lies_allocates_nothing(tmp_path):
+@pytest.mark.parametrize("shape, says", [
+    (b"(999999999999,)", "truncated or damaged"),
+    (b"(-99999999999999999999,)", "sizes are integers >= 0"),   # fuzz seed 19: read(-n) overflowed
+])
+def test_a_npy_header_that_lies_allocates_nothing(tmp_path, shape, says):
     np.save(tmp_path / "len.npy", np.ones(16, np.float32))
-    data = (tmp_path / "len.npy").read_bytes().replace(b"(16,)", b"(999999999999,)")
+    data = (tmp_path / "len.npy").read_bytes().replace(b"(16,)", shape)
     (tmp_path / "len.npy").write_bytes(data)
     prm = load_params(_groom(tmp_path, "[groom]\nlength = { value = 0.08, file = 'len.npy' }\n"))
     with pytest.raises(InputError) as e:
         groom(grid(4), prm)
-    one_line(e, "len.npy", "truncated or damaged")
+    one_line(e, "len.npy", says)
 
 
 def test_a_huge_guard_density_is_refused_with_the_figure(tmp_path, small_limits):
