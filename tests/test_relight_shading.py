@@ -132,3 +132,37 @@ def test_layers_without_shading_give_the_old_channel_set(gl, tmp_path, layers):
     exr.write(path, default.layers)
     assert {"shading.R", "shading.G", "shading.B"} <= set(exr.layer_names(path))
     assert np.array_equal(exr.read(path).layers["shading"], default.layers["shading"])
+
+
+GROUP_B = {"ks": 1.2, "primary_shift": -0.2, "primary_exponent": 60.0, "secondary_tint": [0.2, 0.5, 1.0]}
+
+
+def groups_scene(layers):
+    return scene_mod.from_dict({
+        "camera": {"position": [0.0, 0.0, 4.0], "look_at": [0.0, 0.0, 0.0], "fov": 30.0, "resolution": [64, 48]},
+        "light": [{**LIGHT, "shadow": "none"}],
+        "shading": {**LOBES, "random_shift": 0.3},
+        "hair": [{"name": "fur", "curves": ["a.hair"]}, {"name": "mane", "curves": ["b.hair"], "shading": GROUP_B}],
+        "render": {"layers": layers}})
+
+
+def test_relight_shades_each_group_with_its_own_lobes(gl):
+    """Two groups, the second with lobes of its own ([hair.shading]): the render's diffuse and specular
+    rebuilt per group where one hair covers a pixel; with groups = false (one set of lobes) the second
+    group's pixels are off; without a Cryptomatte in the file, one set of lobes (and a warning)."""
+    h = hairs()
+    parts = [h.take(slice(0, 4)), h.take(slice(4, 7))]
+    sc = groups_scene(["tangent", "position", "normal", "v", "shading", "cryptomatte"])
+    img = render_frame(sc, ctx=gl, hairs=parts)
+    assert img.meta["hairGroupShading"] and "mane" in img.meta["hairGroupShading"]
+    L = img.layers
+    out = relight(img)
+    np.testing.assert_allclose(out.layer("diffuse_key"), L["diffuse_key"], atol=1e-4)
+    np.testing.assert_allclose(out.layer("specular_key"), L["specular_key"], atol=1e-4)
+    p = planes(L[""], **{k: v for k, v in L.items() if k})
+    p.meta.update(img.meta)
+    one = Relight(light="key", direction=LIGHT["direction"], intensity=LIGHT["intensity"], colour=LIGHT["colour"],
+                  groups=False, **LOBES).apply(in_=p)
+    assert np.abs(one.layer("specular_key") - L["specular_key"]).max() > 0.05
+    bare = render_frame(groups_scene(["tangent", "position", "normal", "v", "shading"]), ctx=gl, hairs=parts)
+    np.testing.assert_allclose(relight(bare).layer("specular_key"), one.layer("specular_key"), atol=1e-6)

@@ -13,14 +13,25 @@ shaded with the values the renderer used: exact where one fragment covers a pixe
 jitter and the maps. Without it, Relight behaves as before: no jitter, no maps (offset 0, factors 1),
 exact only for a render with `random_shift = 0` and no ks/shift/diffuse map. Approximate where several
 hairs mix (their averaged tangent and shading values are shaded once).
+
+Named groups (`[[hair]]`) shade with their own lobes: the file's ``hairGroupShading`` says which lobe
+keys each group's ``[hair.shading]`` sets apart from ``[shading]``, and its Cryptomatte (``[render]
+layers`` with ``cryptomatte``) how much of each pixel's hair is each group's. With both (and `groups` on),
+the node's lobe parameters play ``[shading]``: a pixel's lobes are each group's — the node's with the
+group's own keys over them — weighted by the group's share of the pixel's A. Without a Cryptomatte the
+groups are shaded with the node's lobes alone (logged).
 """
 
 from __future__ import annotations
 
+import json
+import logging
+import re
+
 import numpy as np
 
-from hairpass import shading
-from hairpass.scene import Camera, Light, Shading
+from hairpass import cryptomatte, shading
+from hairpass.scene import LOBES, Camera, Light, Shading
 
 from ..graph import GraphError, Node, Param, register
 
@@ -28,6 +39,8 @@ _NEEDED = ("tangent", "position", "normal")
 # the light's keys and the lobes' parameters are the scene's own declarations (same defaults, ranges, meaning)
 _LIGHT_KEYS = ("type", "direction", "position", "cone_angle", "penumbra", "intensity", "colour")
 _LOBES = ("kd", "ks", "primary_exponent", "primary_shift", "secondary_ks", "secondary_exponent", "secondary_shift")
+GROUPS_ATTR = "hairGroupShading"   # written by the renderer (hairpass.scene.Scene.group_lobes)
+log = logging.getLogger("comp")
 
 
 def _kind(p: Param) -> Param:
@@ -48,7 +61,32 @@ class Relight(Node):
         *(Shading.declaration(k) for k in _LOBES),
         Param("eye", "vec3", Camera.declaration("position").default,
               "camera position (world), used when the file does not say (default: the scene camera's)"),
+        Param("groups", "bool", True, "shade each named group with its own lobes (the file's hairGroupShading "
+                                      "and Cryptomatte); off: every hair with this node's"),
     )
+
+    def group_lobes(self, p) -> list[tuple[np.ndarray, dict]]:
+        """(its share of each pixel's rank coverage (h, w), the lobe keys it sets) of each named group
+        whose lobes differ from ``[shading]``; empty when there are none or the file cannot tell."""
+        if not self["groups"]:
+            return []
+        try:   # a file's header: any text at all
+            own = json.loads(p.meta.get(GROUPS_ATTR, "{}"))
+        except (ValueError, TypeError, RecursionError):
+            own = {}
+        own = {str(g): {k: v for k, v in kv.items() if k in LOBES} for g, kv in own.items()
+               if isinstance(own, dict) and isinstance(kv, dict)} if isinstance(own, dict) else {}
+        own = {g: kv for g, kv in own.items() if kv}
+        if not own:
+            return []
+        found = cryptomatte.find(p.meta, cryptomatte.HAIR)
+        pattern = re.compile(re.escape(cryptomatte.HAIR) + r"\d\d")
+        ranks = [p.layers[k] for k in sorted(p.layers) if pattern.fullmatch(k) and p.layers[k].shape[0] == 4]
+        if found is None or not ranks:
+            log.warning("%sthe groups %s have lobes of their own, but the input has no %s Cryptomatte to tell "
+                        "them apart: shaded with this node's", self.where(), ", ".join(sorted(own)), cryptomatte.HAIR)
+            return []
+        return [(cryptomatte.matte(ranks, [g], planar=True), kv) for g, kv in sorted(own.items()) if g in found[1]]
 
     def scene_light(self) -> Light:
         """The light as the scene declares it (checked, its direction made unit)."""
@@ -96,12 +134,20 @@ class Relight(Node):
             zeros3 = np.zeros((n, 3), np.float32)
             sample = shading.HairSample(P=P, T=T, E=E.astype(np.float32), S=S, v=v, uv=np.zeros((n, 2), np.float32),
                                         rand=np.full(n, 0.5, np.float32), root_colour=zeros3, tip_colour=zeros3)
-            sh = Shading(**{k: self[k] for k in _LOBES}, random_shift=0.0, shift_map_scale=0.0)
+            base = {k: self[k] for k in _LOBES}
             over = {}
             if "shading" in p.layers:   # the per-hair shift offset and map factors the render used
                 k = (p.layer("shading") * inv)[covered]
                 over = dict(offset=k[:, 0], kd_scale=k[:, 1], ks_scale=k[:, 2])
-            d, s = shading.shade_hair(sample, self.scene_light(), sh, None, colour=colour, **over)
+            shade = lambda lobes: shading.shade_hair(sample, self.scene_light(),
+                                                     Shading(**lobes, random_shift=0.0, shift_map_scale=0.0),
+                                                     None, colour=colour, **over)
+            d, s = shade(base)
+            for matte, lobes in self.group_lobes(p):   # each group's share, shaded with its lobes
+                f = np.clip(matte[covered] / a[covered, 0], 0.0, 1.0)[:, None]
+                if f.any():
+                    dg, sg = shade({**base, **{k: tuple(v) if isinstance(v, list) else v for k, v in lobes.items()}})
+                    d, s = d + f * (dg - d), s + f * (sg - s)
             diffuse[covered] = d * a[covered]
             specular[covered] = s * a[covered]
         name = self["light"]

@@ -20,6 +20,7 @@ the shutter, the hair and the skin moved between the frame and its neighbour, an
 
 from __future__ import annotations
 
+import json
 import logging
 import time
 from contextlib import contextmanager
@@ -362,8 +363,9 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
             "sceneHash": scene.digest(), "hairCount": len(p.hairs)}
     if frame is not None:
         meta["frame"] = int(frame)
-    if scene.groups:   # named groups: their names, in order (the review page lists them)
+    if scene.groups:   # named groups: their names, in order (the review page lists them), and their lobes
         meta["hairGroups"] = " ".join(g.name for g in scene.groups)
+        meta["hairGroupShading"] = json.dumps(scene.group_lobes(), sort_keys=True)
     if "cryptomatte" in p.layers:
         meta.update(cryptomatte.metadata(cryptomatte.HAIR, passes.crypto_names(scene)))
     if settings.motion_samples > 1 and frame is not None:

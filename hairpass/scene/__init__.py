@@ -38,7 +38,7 @@ from .camera import Camera
 from .hair import Hair
 from .light import MAX_LIGHTS, Light
 from .render import RenderSettings
-from .shading import Shading
+from .shading import LOBES, Shading
 from .skin import Skin
 
 __all__ = ["Scene", "load", "from_dict", "Camera", "Light", "Skin", "Hair", "RenderSettings", "Shading",
@@ -76,6 +76,17 @@ class Scene:
     def shading_of(self, group: Hair) -> Shading:
         """The shading a group's hair is shaded with: its own, or the scene's ``[shading]``."""
         return group.shading if group.shading is not None else self.shading
+
+    def group_lobes(self) -> dict[str, dict]:
+        """Each named group → the lobe keys (:data:`~hairpass.scene.shading.LOBES`) its shading sets
+        apart from ``[shading]``, as JSON values (the EXR's ``hairGroupShading``: Relight shades each
+        group with them); empty for a scene without named groups."""
+        out = {}
+        for g in self.groups:
+            sh = self.shading_of(g)
+            out[g.name] = {k: [float(x) for x in v] if isinstance(v, tuple) else float(v)
+                           for k in LOBES if (v := getattr(sh, k)) != getattr(self.shading, k)}
+        return out
 
     def digest(self) -> str:
         """A hash of the scene's content (EXR metadata): of the file's tables as validated, defaults

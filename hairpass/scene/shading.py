@@ -14,6 +14,12 @@ from ..param import Parameters, param
 MAPS = ("colour_map", "ks_map", "shift_map", "diffuse_map")
 
 
+# the keys of a hair's two Kajiya-Kay lobes: what a group's [hair.shading] may set apart from [shading]
+# and the shader takes per group (hair_shading.glsl hp_group), and what Relight shades with
+LOBES = ("kd", "ks", "primary_exponent", "primary_shift", "secondary_ks", "secondary_exponent",
+         "secondary_shift", "secondary_tint")
+
+
 @dataclass(frozen=True)
 class Shading(Parameters):
     """The ``[shading]`` parameters (every key optional)."""
