@@ -36,3 +36,12 @@ def test_defaults_are_identity_and_saturation_zero_is_grey():
 def test_straight_input():
     out = Grade(gain=2.0, premultiplied=False).apply(in_=planes(PRE)).rgba
     np.testing.assert_allclose(out[..., :3], 2 * PRE[..., :3], rtol=1e-6)
+
+
+def test_an_identity_grade_on_straight_colour_passes_every_float_through():
+    """The Shake preset's per-light gains at rest: no value changes, NaN and negatives included."""
+    odd = PRE.copy()
+    odd[0, 0] = [np.nan, -0.5, np.inf, 0.3]
+    out = Grade(premultiplied=False).apply(in_=planes(odd)).rgba
+    np.testing.assert_array_equal(out, odd)
+    assert Grade(premultiplied=False).identity() and not Grade(gain=[1, 1, 1.01], premultiplied=False).identity()

@@ -26,8 +26,15 @@ class Grade(Node):
         Param("premultiplied", "bool", True, "the input is premultiplied: grade the unpremultiplied colour"),
     )
 
+    def identity(self) -> bool:
+        """Whether the grade leaves every value as it is (the Shake preset's per-light gains at rest)."""
+        return (all(float(x) == 1.0 for k in ("gain", "gamma", "saturation") for x in self[k])
+                and all(float(x) == 0.0 for x in self["offset"]))
+
     def compute(self, req, inputs):
         p = inputs["in"]
+        if not self["premultiplied"] and self.identity():
+            return p   # c·1 + 0 is c, bit for bit: nothing to compute (streams are never changed in place)
         main = unpremultiply(p.main) if self["premultiplied"] else p.main.copy()
         col = lambda k: np.float32(self[k])[:, None, None]
         c = main[:3] * col("gain") + col("offset")
