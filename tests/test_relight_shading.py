@@ -166,3 +166,34 @@ def test_relight_shades_each_group_with_its_own_lobes(gl):
     assert np.abs(one.layer("specular_key") - L["specular_key"]).max() > 0.05
     bare = render_frame(groups_scene(["tangent", "position", "normal", "v", "shading"]), ctx=gl, hairs=parts)
     np.testing.assert_allclose(relight(bare).layer("specular_key"), one.layer("specular_key"), atol=1e-6)
+
+
+def test_where_groups_mix_relight_weights_each_groups_shading_by_its_matte(gl):
+    """Crossing hairs of two groups, each with lobes of its own: where they share a pixel, Relight is
+    the sum of each group's own shading (a Relight with that group's lobes for every hair) weighted by
+    the group's Cryptomatte share of A — not the second group's over the first's."""
+    own = {"fur": {"ks": 0.9, "primary_exponent": 40.0}, "mane": {"ks": 0.2, "primary_shift": -0.25}}
+    h = hairs()
+    across = replace(h, P=h.P[..., [1, 0, 2]].copy())            # the same hairs turned 90°: they cross
+    sc = scene_mod.from_dict({
+        "camera": {"position": [0.0, 0.0, 4.0], "look_at": [0.0, 0.0, 0.0], "fov": 30.0, "resolution": [64, 48]},
+        "light": [{**LIGHT, "shadow": "none"}], "shading": {**LOBES, "random_shift": 0.3},
+        "hair": [{"name": g, "curves": [f"{g}.hair"], "shading": kv} for g, kv in own.items()],
+        "render": {"layers": ["tangent", "position", "normal", "v", "shading", "cryptomatte"]}})
+    img = render_frame(sc, ctx=gl, hairs=[h, across])
+    p = planes(img.layers[""], **{k: v for k, v in img.layers.items() if k})
+    p.meta.update(img.meta)
+    light = dict(light="key", direction=LIGHT["direction"], intensity=LIGHT["intensity"], colour=LIGHT["colour"])
+    got = Relight(**light, **LOBES).apply(in_=p).layer("specular_key")
+    A = img.layers[""][..., 3:4]
+    from hairpass import cryptomatte
+    ranks = [img.layers[k].transpose(2, 0, 1) for k in sorted(img.layers) if k.startswith("CryptoHair")]
+    want = np.zeros_like(got)
+    for g, kv in own.items():
+        f = np.divide(cryptomatte.matte(ranks, [g], planar=True)[..., None], A, out=np.zeros_like(A), where=A > 0)
+        alone = Relight(**light, **{**LOBES, **kv}, groups=False).apply(in_=p).layer("specular_key")
+        want += np.clip(f, 0, 1) * alone
+    both = (cryptomatte.matte(ranks, ["fur"], planar=True) > 0.05) & (cryptomatte.matte(ranks, ["mane"], planar=True) > 0.05)
+    assert both.sum() >= 10                                      # pixels the two groups share
+    np.testing.assert_allclose(got, want, atol=2e-5)
+    assert np.abs(got - want)[both].max() < 2e-5 and np.abs(want[both]).max() > 0.05

@@ -11,6 +11,13 @@ from hairpass import cryptomatte
 from ..graph import GraphError, Node, Param, register
 
 
+def rank_layers(p, layer: str) -> list[np.ndarray]:
+    """The stream ``p``'s rank layers of the Cryptomatte ``layer`` (``<layer>00``, ``<layer>01``, …), in
+    rank order, (4, h, w) each; empty if it has none."""
+    pattern = re.compile(re.escape(layer) + r"\d\d")
+    return [p.layers[k] for k in sorted(p.layers) if pattern.fullmatch(k) and p.layers[k].shape[0] == 4]
+
+
 @register
 class Cryptomatte(Node):
     """The matte of the named objects — hair groups (`mane`, `whiskers`) and `skin` — from the rank layers
@@ -33,13 +40,12 @@ class Cryptomatte(Node):
 
     def ranks(self, p) -> list[np.ndarray]:
         """The stream's rank layers of this Cryptomatte, in rank order (4, h, w) each."""
-        pattern = re.compile(re.escape(self["layer"]) + r"\d\d")
-        names = sorted(k for k in p.layers if pattern.fullmatch(k) and p.layers[k].shape[0] == 4)
-        if not names:
+        found = rank_layers(p, self["layer"])
+        if not found:
             have = sorted({re.sub(r"\d\d$", "", k) for k in p.layers if re.search(r"\d\d$", k)})
             raise GraphError(f"{self.where()}no rank layers {self['layer']}00, {self['layer']}01, … in the input "
                              f"(Cryptomattes there: {', '.join(have) or 'none'})")
-        return [p.layers[k] for k in names]
+        return found
 
     def check_names(self, p) -> None:
         found = cryptomatte.find(p.meta, self["layer"])

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import json
 import logging
-import re
 
 import numpy as np
 
@@ -34,11 +33,12 @@ from hairpass import cryptomatte, shading
 from hairpass.scene import LOBES, Camera, Light, Shading
 
 from ..graph import GraphError, Node, Param, register
+from .cryptomatte import rank_layers
 
 _NEEDED = ("tangent", "position", "normal")
 # the light's keys and the lobes' parameters are the scene's own declarations (same defaults, ranges, meaning)
 _LIGHT_KEYS = ("type", "direction", "position", "cone_angle", "penumbra", "intensity", "colour")
-_LOBES = ("kd", "ks", "primary_exponent", "primary_shift", "secondary_ks", "secondary_exponent", "secondary_shift")
+_LOBES = tuple(k for k in LOBES if k != "secondary_tint")   # the node's lobe parameters (the tint: [shading]'s)
 GROUPS_ATTR = "hairGroupShading"   # written by the renderer (hairpass.scene.Scene.group_lobes)
 log = logging.getLogger("comp")
 
@@ -66,22 +66,20 @@ class Relight(Node):
     )
 
     def group_lobes(self, p) -> list[tuple[np.ndarray, dict]]:
-        """(its share of each pixel's rank coverage (h, w), the lobe keys it sets) of each named group
-        whose lobes differ from ``[shading]``; empty when there are none or the file cannot tell."""
+        """(its matte (h, w), the lobe keys it sets) of each named group whose lobes differ from
+        ``[shading]``; empty when there are none or the file cannot tell."""
         if not self["groups"]:
             return []
         try:   # a file's header: any text at all
             own = json.loads(p.meta.get(GROUPS_ATTR, "{}"))
         except (ValueError, TypeError, RecursionError):
-            own = {}
-        own = {str(g): {k: v for k, v in kv.items() if k in LOBES} for g, kv in own.items()
-               if isinstance(own, dict) and isinstance(kv, dict)} if isinstance(own, dict) else {}
-        own = {g: kv for g, kv in own.items() if kv}
+            own = None
+        own = {str(g): lobes for g, kv in own.items() if isinstance(kv, dict)
+               and (lobes := {k: v for k, v in kv.items() if k in LOBES})} if isinstance(own, dict) else {}
         if not own:
             return []
         found = cryptomatte.find(p.meta, cryptomatte.HAIR)
-        pattern = re.compile(re.escape(cryptomatte.HAIR) + r"\d\d")
-        ranks = [p.layers[k] for k in sorted(p.layers) if pattern.fullmatch(k) and p.layers[k].shape[0] == 4]
+        ranks = rank_layers(p, cryptomatte.HAIR)
         if found is None or not ranks:
             log.warning("%sthe groups %s have lobes of their own, but the input has no %s Cryptomatte to tell "
                         "them apart: shaded with this node's", self.where(), ", ".join(sorted(own)), cryptomatte.HAIR)
@@ -142,12 +140,12 @@ class Relight(Node):
             shade = lambda lobes: shading.shade_hair(sample, self.scene_light(),
                                                      Shading(**lobes, random_shift=0.0, shift_map_scale=0.0),
                                                      None, colour=colour, **over)
-            d, s = shade(base)
-            for matte, lobes in self.group_lobes(p):   # each group's share, shaded with its lobes
+            d0, s0 = d, s = shade(base)
+            for matte, lobes in self.group_lobes(p):   # each group's share moved from [shading]'s to its own
                 f = np.clip(matte[covered] / a[covered, 0], 0.0, 1.0)[:, None]
                 if f.any():
                     dg, sg = shade({**base, **{k: tuple(v) if isinstance(v, list) else v for k, v in lobes.items()}})
-                    d, s = d + f * (dg - d), s + f * (sg - s)
+                    d, s = d + f * (dg - d0), s + f * (sg - s0)
             diffuse[covered] = d * a[covered]
             specular[covered] = s * a[covered]
         name = self["light"]

@@ -115,46 +115,57 @@ def gather(scene: Scene, hairs) -> tuple[Hairs, np.ndarray | None]:
     return Hairs.concat(parts), group
 
 
-def next_frame_points(scene, frame, hairs: Hairs, loader) -> np.ndarray:
-    """(H, 4, 3) float32 the frame's hairs' control points on the next frame — the same hairs, since
-    interpolation is frame-stable; on the last frame (no inputs for frame + 1) the step from the
-    previous one carried on, and on a still (no frame) the points themselves."""
+class _Mismatch(Exception):
+    """Neighbouring frames whose hairs or skin do not match (not a missing frame: :func:`_ahead` goes on
+    past those)."""
+
+
+def _ahead(scene, frame, now: np.ndarray, neighbour) -> np.ndarray:
+    """``now``'s points on the next frame: ``neighbour(step)``'s, the points of frame + step (it raises
+    InputError or FileNotFoundError where that frame has no inputs, :class:`_Mismatch` where they do not
+    match this frame's: an InputError naming the scene); on the last frame the step from the previous
+    one carried on; on a still, ``now``."""
     if frame is None:
-        return hairs.P
+        return now
     for step in (1, -1):
         try:
-            other, _ = gather(scene, loader(scene, frame + step))
+            other = neighbour(step)
+        except _Mismatch as e:
+            raise InputError(str(e), scene.path or None) from None
         except (InputError, FileNotFoundError):
             continue
+        return other if step == 1 else (2 * now - other).astype(np.float32)
+    return now
+
+
+def next_frame_points(scene, frame, hairs: Hairs, loader) -> np.ndarray:
+    """(H, 4, 3) float32 the frame's hairs' control points on the next frame (:func:`_ahead`) — the
+    same hairs, since interpolation is frame-stable; a count that differs is an error naming both frames."""
+    def neighbour(step):
+        other, _ = gather(scene, loader(scene, frame + step))
         if len(other) != len(hairs):
-            raise InputError(f"the hair of frames {frame} and {frame + step} differs in count ({len(hairs)}, "
-                             f"{len(other)}): the motion layer and motion blur need the same hairs on "
-                             f"neighbouring frames (level of detail by the camera can change them)",
-                             scene.path or None)
-        return other.P if step == 1 else (2 * hairs.P - other.P).astype(np.float32)
-    return hairs.P
+            raise _Mismatch(f"the hair of frames {frame} and {frame + step} differs in count ({len(hairs)}, "
+                            f"{len(other)}): the motion layer and motion blur need the same hairs on "
+                            f"neighbouring frames (level of detail by the camera can change them)")
+        return other.P
+    return _ahead(scene, frame, hairs.P, neighbour)
 
 
 def next_skin_points(scene, frame, skin: Mesh | None) -> np.ndarray | None:
-    """(V, 3) float32 the skin's vertices on the next frame (the motion layer): the next frame's pose;
-    on the last frame the step from the previous one carried on; on a still the vertices themselves.
-    None without a skin. A neighbour whose mesh differs from this frame's is an error naming both."""
+    """(V, 3) float32 the skin's vertices on the next frame (:func:`_ahead`), None without a skin; a
+    neighbour whose mesh differs from this frame's is an error naming both frames."""
     if skin is None:
         return None
-    if frame is None:
-        return skin.P
-    for step in (1, -1):
-        try:
-            other = sources.load_skin(scene, frame + step)
-        except (InputError, FileNotFoundError):
-            continue
-        if other is None:
-            break
+
+    def neighbour(step):
+        other = sources.load_skin(scene, frame + step)
+        if other is None:   # a skin given to a scene without [skin]: no other frames of it
+            raise FileNotFoundError(f"no [skin] for frame {frame + step}")
         if not other.same_topology(skin):
-            raise InputError(f"the skin of frames {frame} and {frame + step} differs in its vertices or faces: "
-                             f"the motion layer needs the same mesh on neighbouring frames", scene.path or None)
-        return other.P if step == 1 else (2 * skin.P - other.P).astype(np.float32)
-    return skin.P
+            raise _Mismatch(f"the skin of frames {frame} and {frame + step} differs in its vertices or faces: "
+                            f"the motion layer needs the same mesh on neighbouring frames")
+        return other.P
+    return _ahead(scene, frame, skin.P, neighbour)
 
 
 def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, scale: int = 1,
