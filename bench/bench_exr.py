@@ -4,7 +4,7 @@ and what the write-behind process leaves to the render loop.
 The frame is rendered once here (Spot, ``length = 0.05``, ``density = 52500``, one distant light with a
 1024² deep shadow map, default passes, 1920×1080: bench/spot_scene.py), or read from ``--frame FILE``.
 Every variant writes the same layers with ``hairpass.exr.write``, the variants interleaved, best of
-``--repeat``; the baseline is the old write (float, ZIP, OpenEXR's global pool at 0 threads, as the
+``--repeat``; the baseline is the old write (float, ZIP, every pixel, OpenEXR's global pool at 0 threads, as the
 bindings leave it). Also: read-back time, and half's largest relative error on the half channels.
 
     .venv/bin/python bench/bench_exr.py [--frame out.exr] [--repeat 3] [--work /tmp/hairpass-bench]
@@ -55,43 +55,50 @@ def main():
           f"of them as half (beauty RGB, diffuse, specular, shadow, colour, skin*); {os.cpu_count()} cores")
 
     out = Path(tempfile.mkdtemp(prefix="bench_exr.", dir=a.work if os.path.isdir(a.work) else None))
-    variants = [  # name, compression, half, OpenEXR global threads
-        ("float ZIP, 1 thread (before)", "zip", False, 0),
-        ("float ZIP, threads", "zip", False, exr.THREADS),
-        ("half ZIP, threads", "zip", halves, exr.THREADS),
-        ("float ZSTD, threads", "zstd", False, exr.THREADS),
-        ("half ZSTD, threads", "zstd", halves, exr.THREADS),
-        ("half PIZ, threads", "piz", halves, exr.THREADS),
-        ("float RLE, threads", "rle", False, exr.THREADS),
-        ("half RLE, threads", "rle", halves, exr.THREADS),
+    H, W = next(iter(layers.values())).shape[:2]
+    t = time.perf_counter()
+    box = exr.content_box(layers.values(), H, W)
+    t_box = time.perf_counter() - t
+    y0, y1, x0, x1 = box
+    print(f"content box (the data window of crop = true): {x1 - x0}x{y1 - y0} of {W}x{H} = "
+          f"{(x1 - x0) * (y1 - y0) / (W * H):.0%} of the pixels, found in {t_box:.3f} s")
+    variants = [  # name, compression, half, OpenEXR global threads, crop
+        ("float ZIP, 1 thread (before)", "zip", False, 0, False),
+        ("float ZIP, threads, whole", "zip", False, exr.THREADS, False),
+        ("float ZIP, threads, crop (default)", "zip", False, exr.THREADS, box),
+        ("half ZIP, threads, crop", "zip", halves, exr.THREADS, box),
+        ("float ZSTD, threads, crop", "zstd", False, exr.THREADS, box),
+        ("float RLE, threads, crop", "rle", False, exr.THREADS, box),
+        ("half RLE, threads, crop", "rle", halves, exr.THREADS, box),
+        ("float none, threads, crop", "none", False, exr.THREADS, box),
     ]
     best = {v[0]: (1e9, 0, 0.0) for v in variants}
     exr.write(out / "warm.exr", layers, meta)   # the pool started, pages touched
     for _ in range(a.repeat):
-        for name, comp, half, threads in variants:
+        for name, comp, half, threads, crop in variants:
             OpenEXR.set_global_thread_count(threads)
-            path = out / f"{name.split(',')[0].replace(' ', '_')}.exr"
+            path = out / f"{name.replace(', ', '_').replace(' ', '_')}.exr"
             t, c = time.perf_counter(), time.process_time()
-            exr.write(path, layers, meta, compression=comp, half=half)
+            exr.write(path, layers, meta, compression=comp, half=half, crop=crop)
             dt, dc = time.perf_counter() - t, time.process_time() - c
             if dt < best[name][0]:
                 best[name] = (dt, path.stat().st_size, dc)
     OpenEXR.set_global_thread_count(exr.THREADS)
     base = best[variants[0][0]][0]
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"\n{'write (best of %d)' % a.repeat:34s} {'wall s':>7s} {'vs before':>10s} {'CPU s':>7s} {'MB':>7s}")
-    for name, _, _, _ in variants:
+    print(f"\n{'write (best of %d)' % a.repeat:36s} {'wall s':>7s} {'vs before':>10s} {'CPU s':>7s} {'MB':>7s}")
+    for name, *_ in variants:
         dt, size, dc = best[name]
-        print(f"{name:34s} {dt:7.3f} {base / dt:9.2f}x {dc:7.3f} {size / 1e6:7.1f}")
+        print(f"{name:36s} {dt:7.3f} {base / dt:9.2f}x {dc:7.3f} {size / 1e6:7.1f}")
 
     reads = {}
     for _ in range(a.repeat):
-        for name in ("float ZIP", "half ZIP"):
-            p = out / f"{name.replace(' ', '_')}.exr"
+        for name in ("float ZIP, threads, whole", "float ZIP, threads, crop (default)", "half ZIP, threads, crop"):
+            p = out / f"{name.replace(', ', '_').replace(' ', '_')}.exr"
             t = time.perf_counter()
             back = exr.read(p)
             reads[name] = min(reads.get(name, 1e9), time.perf_counter() - t)
-    print(f"read back (exr.read, threads): float ZIP {reads['float ZIP']:.3f} s, half ZIP {reads['half ZIP']:.3f} s")
+    print("read back (exr.read, threads): " + ", ".join(f"{k} {v:.3f} s" for k, v in reads.items()))
     worst = 0.0
     for name, arr in back.layers.items():
         if name in halves or name == "":
@@ -105,17 +112,17 @@ def main():
     if available():
         hand, wrote = [], []
         with WriteBehind() as w:
-            w.submit(out / "wb_warm.exr", layers, meta)   # starts the writer, touches the block
+            w.submit(out / "wb_warm.exr", layers, meta, crop=box)   # starts the writer, touches the block
             w.drain()
             for i in range(a.repeat):
                 t = time.perf_counter()
-                w.submit(out / f"wb{i}.exr", layers, meta, key=i)
+                w.submit(out / f"wb{i}.exr", layers, meta, crop=box, key=i)
                 hand.append(time.perf_counter() - t)
                 (o,) = w.drain()
                 assert o.ok, o.message
                 wrote.append(o.seconds)
-        same = (out / "wb0.exr").read_bytes() == (out / "float_ZIP.exr").read_bytes()
-        print(f"write-behind (float ZIP): the render loop is held {min(hand):.3f} s (copy into the shared block), "
+        same = (out / "wb0.exr").read_bytes() == (out / "float_ZIP_threads_crop_(default).exr").read_bytes()
+        print(f"write-behind (float ZIP, crop): the render loop is held {min(hand):.3f} s (copy into the shared block), "
               f"the writer process writes in {min(wrote):.3f} s; bytes identical to exr.write: {same}")
     for p in out.iterdir():
         p.unlink()

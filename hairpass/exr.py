@@ -74,8 +74,14 @@ class Image:
 
 
 def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compression: str = "zip",
-          half=False) -> list[str]:
+          half=False, crop=True) -> list[str]:
     """Write ``layers`` (name -> (H, W) or (H, W, C) float arrays) as one multi-layer EXR, atomically.
+
+    ``crop``: the file's data window is the box of the pixels where any channel is not 0 (the display
+    window stays the whole picture), as RenderMan's and Arnold's autocrop write it: the pixels outside
+    are 0 by EXR's convention, so nothing is lost, and a frame whose hair and skin fill a third of it is
+    written (and read) about three times faster. False: every pixel is stored; a box (y0, y1, x0, x1)
+    (:func:`content_box` of these layers, found before): that box.
 
     ``half``: which channels to store as 16-bit floats — False (none: float32, the default), True
     (all), or a collection of names, each a layer (``"diffuse_key"``, ``""`` for the beauty) or a
@@ -86,9 +92,7 @@ def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compres
     if compression not in LOSSLESS:
         raise InputError(f"compression '{compression}' is not lossless; use one of {', '.join(LOSSLESS)}")
     _use_threads(OpenEXR)
-    channels = {}
-    halves: list[str] = []
-    too_big: list[str] = []
+    arrays = {}
     shape = None
     for name, a in layers.items():
         a = np.asarray(a)
@@ -98,8 +102,20 @@ def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compres
             shape = a.shape[:2]
         elif a.shape[:2] != shape:
             raise ValueError(f"layer '{name}' is {a.shape[:2]}, the others {shape}")
+        arrays[name] = a
+    H, W = shape if shape is not None else (1, 1)
+    if isinstance(crop, (bool, np.bool_)):
+        y0, y1, x0, x1 = content_box(arrays.values(), H, W) if crop else (0, H, 0, W)
+    else:
+        y0, y1, x0, x1 = (int(v) for v in crop)
+        if not (0 <= y0 < y1 <= H and 0 <= x0 < x1 <= W):
+            raise ValueError(f"crop box {tuple(crop)} is not within the {W}x{H} picture")
+    channels = {}
+    halves: list[str] = []
+    too_big: list[str] = []
+    for name, a in arrays.items():
         for i, cname in enumerate(channel_names(name, a.shape[2])):
-            plane = a[..., i]
+            plane = a[y0:y1, x0:x1, i]
             if _wants_half(half, name, cname):
                 if _fits_half(plane):
                     channels[cname] = np.ascontiguousarray(plane, dtype=np.float16)
@@ -112,13 +128,54 @@ def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compres
                     ", ".join(too_big), HALF_MAX)
     header = {"compression": getattr(OpenEXR, LOSSLESS[compression]), "type": OpenEXR.scanlineimage}
     for k, v in (meta or {}).items():
-        if k != HALF_ATTR:
+        if k not in (HALF_ATTR, "dataWindow", "displayWindow"):
             header[k] = _meta_value(v)
+    header["displayWindow"] = _box(0, 0, W, H)
+    header["dataWindow"] = _box(x0, y0, x1, y1)
     if halves:
         header[HALF_ATTR] = ",".join(sorted(halves))
     with atomic_path(path, suffix=".exr") as tmp:
         OpenEXR.File(header, channels, num_threads=THREADS).write(str(tmp))
     return sorted(halves)
+
+
+def content_box(arrays, H: int, W: int) -> tuple[int, int, int, int]:
+    """(y0, y1, x0, x1): the smallest box holding every pixel where any of ``arrays`` ((H, W) or
+    (H, W, C)) is not 0 (NaN counts as content); one pixel at the top left where there is none (EXR's
+    data window cannot be empty). Layers that are channel views of one (H, W, K) array (a render's)
+    are looked at once, through that array."""
+    blocks = {}
+    for a in arrays:
+        b = _pixel_block(np.asarray(a), H, W)
+        blocks[id(b)] = b
+    rows, cols = np.zeros(H, bool), np.zeros(W, bool)
+    for b in blocks.values():
+        nz = (b != 0).reshape(H, -1)
+        rows |= nz.any(1)
+        cols |= nz.any(0).reshape(W, -1).any(1)
+    rows, cols = np.flatnonzero(rows), np.flatnonzero(cols)
+    if not len(rows):
+        return 0, 1, 0, 1
+    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+
+
+def _pixel_block(a: np.ndarray, H: int, W: int) -> np.ndarray:
+    """The C-contiguous (H, W, ...) array whose pixel (y, x) holds ``a``'s pixel (y, x) (``a``, or the
+    array it is a channel view of); a contiguous copy of ``a`` where there is none."""
+    b = a
+    while b is not None:
+        if isinstance(b, np.ndarray) and b.flags.c_contiguous and b.shape[:2] == (H, W) \
+                and b.strides[:2] == a.strides[:2] and b.dtype == a.dtype:
+            lead = a.__array_interface__["data"][0] - b.__array_interface__["data"][0]
+            if 0 <= lead < (b.strides[1] if b.ndim > 2 else b.itemsize):
+                return b
+        b = b.base if isinstance(b, np.ndarray) else None
+    return np.ascontiguousarray(a)
+
+
+def _box(x0: int, y0: int, x1: int, y1: int):
+    """An EXR box2i of the pixels [x0, x1) x [y0, y1) (inclusive corners, as the header stores them)."""
+    return (np.array([x0, y0], np.int32), np.array([x1 - 1, y1 - 1], np.int32))
 
 
 def _wants_half(half, layer: str, channel: str) -> bool:
@@ -160,7 +217,8 @@ def _meta_value(v):
 
 
 def read(path, layers: list[str] | None = None, planar: bool = False) -> Image:
-    """Read an EXR into layers: channels grouped by the prefix before the last dot.
+    """Read an EXR into layers: channels grouped by the prefix before the last dot, each the size of
+    the display window (a smaller data window, :func:`write`'s crop, is placed in it with 0 round it).
 
     ``layers`` restricts to those names ("" is the beauty); ``planar`` stacks each layer (C, H, W)
     instead of (H, W, C) (the compositor's layout). Raises :class:`InputError` naming the file.
@@ -168,6 +226,7 @@ def read(path, layers: list[str] | None = None, planar: bool = False) -> Image:
     path = input_file(path, "EXR file")
     part = _read_part(path)
     chans = part.channels
+    place = _placement(part.header, path)
     groups: dict[str, list[str]] = {}
     for cname in chans:
         layer, _, _ = cname.rpartition(".")
@@ -177,6 +236,13 @@ def read(path, layers: list[str] | None = None, planar: bool = False) -> Image:
         if layers is not None and layer not in layers:
             continue
         names = _order(layer, names)
+        if place is not None:   # a data window within the display window: straight into the layer
+            (H, W), dst, src = place
+            arr = np.zeros((len(names), H, W) if planar else (H, W, len(names)), np.float32)
+            for i, n in enumerate(names):
+                (arr[i] if planar else arr[..., i])[dst] = np.asarray(chans[n].pixels, np.float32)[src]
+            out[layer] = arr
+            continue
         planes = [np.asarray(chans[n].pixels, np.float32) for n in names]
         # one channel: a view, not a copy (a fifth of a render's channels are single)
         out[layer] = (planes[0][None] if planar else planes[0][..., None]) if len(planes) == 1 else \
@@ -188,6 +254,30 @@ def read(path, layers: list[str] | None = None, planar: bool = False) -> Image:
             raise InputError(f"no layer {', '.join(repr(m) for m in missing)} (it has: {have})", path)
     meta = {k: v for k, v in part.header.items()}
     return Image(out, meta)
+
+
+def _placement(header: dict, path: Path):
+    """Where a channel's data-window pixels go in the display window: ((H, W) of the display window,
+    its slices, the data window's slices) of their overlap (0 elsewhere, as EXR's convention has it;
+    what lies outside the display window is left out); None where the two windows are the same."""
+    (x0, y0), (x1, y1) = (tuple(int(v) for v in c) for c in header["dataWindow"])
+    try:
+        (X0, Y0), (X1, Y1) = (tuple(int(v) for v in c) for c in header["displayWindow"])
+    except Exception:
+        return None
+    if (x0, y0, x1, y1) == (X0, Y0, X1, Y1):
+        return None
+    W, H = X1 - X0 + 1, Y1 - Y0 + 1
+    if W < 1 or H < 1:
+        raise InputError(f"its display window ({X0}, {Y0}) - ({X1}, {Y1}) is empty", path)
+    limits.check("pixels", W * H, f"its display window {W}x{H} is", path,
+                 fix="check the file (a damaged header can declare any size)")
+    ox0, oy0, ox1, oy1 = max(x0, X0), max(y0, Y0), min(x1, X1) + 1, min(y1, Y1) + 1
+    if ox0 >= ox1 or oy0 >= oy1:   # no overlap: nothing of the file shows
+        ox0 = ox1 = X0
+        oy0 = oy1 = Y0
+    return ((H, W), (slice(oy0 - Y0, oy1 - Y0), slice(ox0 - X0, ox1 - X0)),
+            (slice(oy0 - y0, oy1 - y0), slice(ox0 - x0, ox1 - x0)))
 
 
 def _read_part(path: Path):

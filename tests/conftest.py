@@ -50,3 +50,20 @@ def run_cli(*argv, check=None):
         except SystemExit as e:
             code = e.code
     return code, out.getvalue(), err.getvalue()
+
+
+def exr_channels(path) -> dict:
+    """Every channel of an EXR as float32 over its display window, read with OpenEXR's bindings alone
+    (not hairpass.exr): the data window's pixels placed in it, 0 elsewhere, as the format defines."""
+    import numpy as np
+    import OpenEXR
+
+    part = OpenEXR.File(str(path), separate_channels=True).parts[0]
+    (x0, y0), (x1, y1) = (tuple(int(v) for v in c) for c in part.header["dataWindow"])
+    (X0, Y0), (X1, Y1) = (tuple(int(v) for v in c) for c in part.header["displayWindow"])
+    out = {}
+    for name, c in part.channels.items():
+        full = np.zeros((Y1 - Y0 + 1, X1 - X0 + 1), np.float32)
+        full[y0 - Y0:y1 - Y0 + 1, x0 - X0:x1 - X0 + 1] = c.pixels   # hairpass writes within the display window
+        out[name] = full
+    return out

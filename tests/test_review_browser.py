@@ -289,12 +289,10 @@ def test_mixer_matches_comp_with_the_saved_graph_frame_by_frame(browser, fur, tm
 
 
 def test_probe_shows_every_pass_of_the_exr_at_the_pixel(browser, fur):
-    import OpenEXR
+    from conftest import exr_channels
 
     page, errors = open_mixer(browser, fur)
-    path = fur / "fur.0001.exr"
-    f = OpenEXR.File(str(path), separate_channels=True)
-    ch = {n: np.asarray(c.pixels, np.float32) for n, c in f.parts[0].channels.items()}
+    ch = exr_channels(fur / "fur.0001.exr")
     A, skinA = ch["A"], ch["skin.A"]
     # a pixel where hair and skin both show and both lights reach
     pick = (A > 0.3) & (A < 0.9) & (skinA > 0.5) & (ch["diffuse_rim.R"] > 0.02) & (ch["specular_key.R"] > 0)

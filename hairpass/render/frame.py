@@ -492,15 +492,17 @@ def _render_blurred(ctx, scene, frame, hairs, skin, *, window, scale, settings, 
 def write_frame(scene, frame, path, ctx=None, *, writer=None, **kw):
     """Render ``frame`` and write it as one lossless multi-layer EXR (temporary name, then renamed).
 
-    ``writer``: a callable ``writer(path, layers, meta, compression=, half=)`` that writes it instead
-    of :func:`hairpass.exr.write` (the shot loop's write-behind process); returns what it returns,
-    else the Image.
+    ``writer``: a callable ``writer(path, layers, meta, compression=, half=, crop=)`` that writes it
+    instead of :func:`hairpass.exr.write` (the shot loop's write-behind process); returns what it
+    returns, else the Image.
     """
     settings = kw.get("settings") or scene.render
     kw["settings"] = settings
     img = render_frame(scene, frame, ctx, **kw)
     half = half_channels(img.layers) if settings.half else False
+    # the data window found here, where the layers are still views of the resolve's one array
+    crop = exr.content_box(img.layers.values(), *img.shape) if settings.crop else False
     if writer is not None:
-        return writer(path, img.layers, img.meta, compression=settings.compression, half=half)
-    exr.write(path, img.layers, img.meta, compression=settings.compression, half=half)
+        return writer(path, img.layers, img.meta, compression=settings.compression, half=half, crop=crop)
+    exr.write(path, img.layers, img.meta, compression=settings.compression, half=half, crop=crop)
     return img

@@ -44,7 +44,7 @@ class RenderSettings(Parameters):
 
     where: ClassVar[str] = "[render]"
     # keys added after scenes were written: left out of the digest while at their defaults
-    ADDED: ClassVar[tuple[str, ...]] = ("cryptomatte_ranks", "motion_samples", "shutter")
+    ADDED: ClassVar[tuple[str, ...]] = ("cryptomatte_ranks", "motion_samples", "shutter", "crop")
 
     min_width: float = param(
         "float", 0.0, "0: every hair is drawn its true width (exact coverage at any width). > 0: the thinnest "
@@ -101,6 +101,11 @@ class RenderSettings(Parameters):
         "compositor's per-frame aim is met with it, see docs/comp.md) and makes smaller files, but only "
         "OpenEXR ≥ 3.4 reads it: keep `zip` for passes that go to other compositing packages",
         choices=tuple(LOSSLESS))
+    crop: bool = param(
+        "bool", True, "the EXR's data window is the box of the pixels with hair or skin in them (every channel is "
+        "0 outside it, as EXR's convention reads a pixel outside the data window; the display window stays the "
+        "whole frame): written and read faster by as much as the box is smaller (see *EXR output*); false: every "
+        "pixel is stored")
     half: bool = param(
         "bool", False, "store the colour layers as 16-bit half floats (beauty R G B, `diffuse_*`, `specular_*`, "
         "`shadow_*`, `colour`, `skin*`); the data layers and the beauty's A stay float32. The EXR's "

@@ -94,25 +94,30 @@ def expected_channels(scene) -> list[str]:
 def check_complete(path, scene) -> str:
     """Why the EXR at ``path`` is not a complete frame of ``scene`` ("" if it is).
 
-    Complete: OpenEXR reads every pixel of it, it has every channel of the pass table, and its size is the
-    camera's resolution. (Files are written to a temporary name and renamed, so a killed run leaves either
-    a whole frame or none; this also catches files damaged or left by something else.)
+    Complete: OpenEXR reads every pixel of it, it has every channel of the pass table, its display window
+    is the camera's resolution and its data window lies within it (``[render] crop`` writes the box of
+    the pixels with content). (Files are written to a temporary name and renamed, so a killed run leaves
+    either a whole frame or none; this also catches files damaged or left by something else.)
     """
     path = Path(path)
     if not path.is_file():
         return "missing"
     try:
         f = OpenEXR.File(str(path), separate_channels=True)
-        channels = f.parts[0].channels
-        shape = next(iter(channels.values())).pixels.shape if channels else (0, 0)
+        header, channels = f.parts[0].header, f.parts[0].channels
+        (x0, y0), (x1, y1) = (tuple(int(v) for v in c) for c in header["dataWindow"])
+        (X0, Y0), (X1, Y1) = (tuple(int(v) for v in c) for c in header.get("displayWindow", header["dataWindow"]))
+        shapes = {tuple(c.pixels.shape) for c in channels.values()}
     except Exception as e:
         return f"unreadable ({e})"
     missing = [c for c in expected_channels(scene) if c not in channels]
     if missing:
         return f"lacks {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}"
     w, h = scene.camera.resolution
-    if tuple(shape) != (h, w):
-        return f"is {shape[1]}x{shape[0]}, the scene renders {w}x{h}"
+    if (X0, Y0, X1 - X0 + 1, Y1 - Y0 + 1) != (0, 0, w, h):
+        return f"is {X1 - X0 + 1}x{Y1 - Y0 + 1}, the scene renders {w}x{h}"
+    if not (0 <= x0 <= x1 < w and 0 <= y0 <= y1 < h) or shapes - {(y1 - y0 + 1, x1 - x0 + 1)}:
+        return f"has a data window ({x0}, {y0}) - ({x1}, {y1}) outside its {w}x{h} picture, or channels of another size"
     return ""
 
 

@@ -57,7 +57,7 @@ def available() -> bool:
 class WriteBehind:
     """A writer process for EXR frames; use as a context manager (``close`` waits for every write).
 
-    ``submit(path, layers, meta, compression=, half=, key=)`` copies the layers into shared memory
+    ``submit(path, layers, meta, compression=, half=, crop=, key=)`` copies the layers into shared memory
     and returns at once (waiting first for the previous write if it still holds the block);
     ``poll()`` returns the :class:`WriteOutcome` of the writes finished since; ``drain()`` waits for
     all of them.
@@ -75,7 +75,7 @@ class WriteBehind:
 
     # -- the render side -------------------------------------------------------------------------
     def submit(self, path, layers: dict, meta: dict | None = None, *, compression: str = "zip", half=False,
-               key=None):
+               crop=True, key=None):
         self._wait_free()
         plan, need = _plan(layers)
         self._ensure(need)
@@ -95,7 +95,8 @@ class WriteBehind:
                 spec.append((name, "planes", offset, (c, h, w), None))
         half = half if isinstance(half, bool) else sorted(half)
         try:
-            self._conn.send(("write", key, str(path), spec, dict(meta or {}), compression, half))
+            crop = crop if isinstance(crop, bool) else tuple(int(v) for v in crop)
+            self._conn.send(("write", key, str(path), spec, dict(meta or {}), compression, half, crop))
         except (OSError, EOFError):
             self._died([key])
             return key
@@ -280,14 +281,14 @@ def serve(conn):
             buf = mmap.mmap(fd, msg[1])
             os.close(fd)
             continue
-        _, key, path, spec, meta, compression, half = msg
+        _, key, path, spec, meta, compression, half, crop = msg
         t0 = time.perf_counter()
         try:
             layers = {name: np.ndarray(shape, np.float32, buffer=buf, offset=off, strides=strides) if how == "view"
                       else np.moveaxis(np.ndarray(shape, np.float32, buffer=buf, offset=off), 0, -1)
                       for name, how, off, shape, strides in spec}
             halves = exr.write(path, layers, meta, compression=compression, half=half if isinstance(half, bool)
-                               else set(half))
+                               else set(half), crop=crop)
             del layers
             reply = ("done", key, time.perf_counter() - t0, halves)
         except Exception as e:   # OSError above all: the frame failed, the writer goes on
