@@ -221,7 +221,11 @@ def render_tiles(ctx, fbo, ribbons, lists: FragmentLists, resolve: ResolvePass, 
     """Draw and resolve every tile (x, y, w, h: GL pixels, y up); (H, W, channels) float32 with row 0
     at the top, and the statistics."""
     W, H = resolution
-    out = np.zeros((H, W, resolve.channels), np.float32)
+    C = resolve.channels
+    out = np.zeros((H, W, C), np.float32)
+    # one tile-sized block for every tile narrower than the frame (a fresh 100 MB array a tile cost as
+    # much in page faults as its copy into the frame); split tiles are smaller, so it holds them too
+    scratch = np.empty(max((t[2] * t[3] for t in tiles if t[2] != W), default=0) * C, np.float32)
     stats = TileStats()
     todo = list(reversed(tiles))
     while todo:
@@ -247,7 +251,8 @@ def render_tiles(ctx, fbo, ribbons, lists: FragmentLists, resolve: ResolvePass, 
         if w == W:   # a band the full width: read straight into the frame
             resolve.run(tile, out[rows])
         else:
-            out[rows, x:x + w] = resolve.run(tile)
+            block = scratch[:h * w * C].reshape(h, w, C) if scratch.size >= h * w * C else None
+            out[rows, x:x + w] = resolve.run(tile, block)
         stats.tiles += 1
         stats.fragments += n
         stats.max_fragments = max(stats.max_fragments, n)
