@@ -271,7 +271,7 @@ def _draw(ctx, prog, vao, fbo, targets, lights, group: int, out: dict, depth_vao
     with the coverage shader): then each pixel is shaded once, by the surface it shows, not by every
     surface the mesh stacks there."""
     W, H = targets[0].size
-    read = lambda tex: np.frombuffer(tex.read(), np.float32).reshape(H, W, 4)
+    light_rgba = np.empty((H, W, 4), np.float32) if lights else None   # one block for every light's read
     fbo.use()
     fbo.viewport = (0, 0, W, H)
     fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
@@ -288,9 +288,10 @@ def _draw(ctx, prog, vao, fbo, targets, lights, group: int, out: dict, depth_vao
                 fbo.clear(0.0, 0.0, 0.0, 0.0)   # the colours only: the depth is not written now
             vao.render(moderngl.TRIANGLES)
             if first == 0:
-                out["skin"][:] = read(targets[0])
+                targets[0].read_into(out["skin"])   # straight into the layer: no bytes object, no copy
             for g, light in enumerate(lights[first:first + group]):
-                a = read(targets[1 + g])
+                targets[1 + g].read_into(light_rgba)
+                a = light_rgba
                 out[f"skin_{light.name}"][:] = a[..., :3]
                 out[f"skin_shadow_{light.name}"][:] = a[..., 3:4]
     finally:
