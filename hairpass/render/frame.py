@@ -228,6 +228,8 @@ class FrameObjects:
     lists: oit.FragmentLists | None = None
     fbo: moderngl.Framebuffer | None = None
     made: list = field(default_factory=list)
+    shadow_s: float = 0.0   # seconds: the shadow maps' build (or their read from the cache)
+    setup_s: float = 0.0    # the rest of the allocation: the hair texture (per-hair shading), programs, buffers
 
     def keep(self, name: str, obj):
         setattr(self, name, obj)
@@ -247,10 +249,13 @@ def allocate(ctx, p: FramePlan, shadow_cache=None):
     objs = FrameObjects()
     scene, settings = p.scene, p.settings
     try:
+        t0 = time.perf_counter()
         gl.park(ctx)
         objs.keep("depth", ctx.depth_texture(p.resolution))
         objs.keep("maps", ShadingMaps.from_scene(ctx, scene))
+        t_shadow = time.perf_counter()
         objs.keep("shadows", shadow.build(ctx, scene, p.hairs, p.skin, p.frame, cache=shadow_cache))
+        objs.shadow_s = time.perf_counter() - t_shadow   # the build ends reading its maps back: finished
         gl.park(ctx)   # the shadow stage may leave a released framebuffer bound
         objs.shading = ShadingInputs.of(scene, objs.maps, objs.shadows, HAIR_UNIT + 1)
         hair = objs.keep("hair", ribbons.HairTexture(ctx, p.hairs, settings.chunk, scene.shading,
@@ -265,6 +270,7 @@ def allocate(ctx, p: FramePlan, shadow_cache=None):
                                              footprint=settings.shadow_footprint, extra=group_defines(p)))
         objs.keep("lists", oit.FragmentLists(ctx, p.max_tile, p.capacity))
         objs.keep("fbo", ctx.framebuffer(depth_attachment=objs.depth))
+        objs.setup_s = time.perf_counter() - t0 - objs.shadow_s
         yield objs
     finally:
         gl.park(ctx)
@@ -384,7 +390,9 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
         meta["shutter"] = f"{settings.shutter[0]:g} {settings.shutter[1]:g}"
     t_hair = time.perf_counter()
     if stats is not None:
-        stats.update(load_s=p.load_s, skin_s=times[0], hair_s=times[1], total_s=t_hair - t0, tiles=tstats.tiles,
+        stats.update(load_s=p.load_s, plan_s=times[4], shadow_s=times[2], setup_s=times[3], skin_s=times[0],
+                     hair_s=times[1],
+                     total_s=t_hair - t0, tiles=tstats.tiles,
                      tiles_redone=tstats.redone, fragments=tstats.fragments,
                      max_tile_fragments=tstats.max_fragments, estimated_fragments=p.estimate.total,
                      capacity=p.capacity, renderer=renderer)
@@ -397,16 +405,19 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
 def _render_once(ctx, scene, frame, hairs, skin, *, window, scale, settings, shadow_cache, loader, next_P=None,
                  skin_next=None):
     """One picture of the frame's hair and skin: (plan, the resolve's channels, the skin's layers, the
-    tiles' statistics, (skin seconds, hair seconds))."""
+    tiles' statistics, (skin, hair, shadow build, set-up, plan seconds)); the plan's seconds are those
+    besides loading (the hairs' bounds and fragment estimates, the tiles)."""
+    t_plan = time.perf_counter()
     p = plan(ctx, scene, frame, hairs=hairs, skin=skin, window=window, scale=scale, settings=settings,
              loader=loader, next_P=next_P, skin_next=skin_next)
+    plan_s = time.perf_counter() - t_plan - p.load_s
     with allocate(ctx, p, shadow_cache) as objs:
         t_skin0 = time.perf_counter()
         skin_layers = draw_skin(ctx, p, objs)
         t_skin = time.perf_counter()
         hair_out, tstats = draw_hair(ctx, p, objs)
         t_hair = time.perf_counter()
-    return p, hair_out, skin_layers, tstats, (t_skin - t_skin0, t_hair - t_skin)
+    return p, hair_out, skin_layers, tstats, (t_skin - t_skin0, t_hair - t_skin, objs.shadow_s, objs.setup_s, plan_s)
 
 
 def shutter_times(settings: RenderSettings) -> np.ndarray:
@@ -453,7 +464,7 @@ def _render_blurred(ctx, scene, frame, hairs, skin, *, window, scale, settings, 
         if skin is not None:
             skin_velocity = next_skin_points(scene, frame, skin) - skin.P
     acc = skin_acc = depth = None
-    times = [0.0, 0.0]
+    times = [0.0] * 5
     stats = oit.TileStats()
     for t in shutter_times(settings):
         step = 1 if t >= 0 else -1
@@ -477,7 +488,7 @@ def _render_blurred(ctx, scene, frame, hairs, skin, *, window, scale, settings, 
         acc = out.astype(np.float64) if acc is None else acc + out
         skin_acc = {k: v.astype(np.float64) for k, v in skin_layers.items()} if skin_acc is None else \
             {k: skin_acc[k] + v for k, v in skin_layers.items()}
-        times = [times[0] + tt[0], times[1] + tt[1]]
+        times = [a + b for a, b in zip(times, tt)]
         stats.tiles += ts.tiles
         stats.redone += ts.redone
         stats.fragments += ts.fragments

@@ -39,7 +39,8 @@ class FrameResult:
     maps were read from the cache, not built; write_seconds: how long its EXR write took (in the
     writer process when written behind, else included in ``seconds``); written_behind: by the
     write-behind process (:mod:`hairpass.shots.writer`); stats: the renderer's timings
-    (:func:`hairpass.render.render_frame`'s ``stats``: ``load_s``, ``skin_s``, ``hair_s``, ...).
+    (:func:`hairpass.render.render_frame`'s ``stats``: ``load_s``, ``plan_s``, ``shadow_s``, ``setup_s``,
+    ``skin_s``, ``hair_s``, ...).
     """
 
     frame: int | None
