@@ -53,4 +53,7 @@ def test_render_stats_file(tmp_path):
     assert st["startup_s"] > 0 and [f["frame"] for f in st["frames"]] == [1, 2]
     for f in st["frames"]:
         assert f["ok"] and f["written_behind"] and f["write_seconds"] > 0
-        assert {"load_s", "skin_s", "hair_s"} <= set(f["stats"])
+        phases = {"load_s", "plan_s", "shadow_s", "setup_s", "skin_s", "hair_s"}
+        assert phases <= set(f["stats"]) and all(f["stats"][k] >= 0 for k in phases)
+        # the phases are parts of the frame, one after another: they add up to no more than its total
+        assert sum(f["stats"][k] for k in phases) <= f["stats"]["total_s"] + 1e-6
