@@ -43,12 +43,14 @@ control = "{control}"
 
 
 def groom(work: Path, density: float, length: float = 0.05) -> Path:
-    """The control-hair file of Spot at ``density`` (made once)."""
+    """The control-hair file of Spot at ``density`` (made once, and again where an older version made it)."""
     if not SPOT.is_file():
         sys.exit(f"{SPOT} not found: the benchmark needs ../shared/data beside the checkout")
     work.mkdir(parents=True, exist_ok=True)
     out = work / f"spot_d{density:g}_l{length:g}.xml"
-    if not out.is_file():
+    # groomed again when left by an older hairpass (before control files carried the posed normals)
+    stale = out.is_file() and b'normals="posed"' not in out.open("rb").read(2048)
+    if stale or not out.is_file():
         toml = work / f"groom_d{density:g}.toml"
         toml.write_text(f"[groom]\nlength = {length}\ndensity = {density}\n")
         subprocess.run([str(HAIRPASS), "groom", str(SPOT), "-p", str(toml), "-o", str(out)], check=True)
