@@ -130,7 +130,7 @@ def estimate_fragments(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarr
     if len(inst) == 0:
         return 0
     res = frame.resolution
-    Q = np.einsum("tk,hkc->htc", _THIRDS, np.asarray(inst[:, :12], np.float64).reshape(-1, 4, 3))
+    Q = np.matmul(_THIRDS, np.asarray(inst[:, :12], np.float64).reshape(-1, 4, 3))   # (not einsum: 3x slower)
     x, y, z = (a.reshape(-1, 4) for a in frame.project(Q.reshape(-1, 3)))
     length = np.nan_to_num(np.hypot(np.diff(x, axis=1), np.diff(y, axis=1)).sum(1), nan=0.0)
     texel = frame.texel(np.abs(z.mean(1)))
