@@ -15,6 +15,7 @@ Errors name the file, the line and what was expected.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ import numpy as np
 from .errors import InputError
 from .files import atomic_path, read_input
 from .model import COORD_MAX, Mesh
-from .numtext import strict_float, strict_int
+from .numtext import FLOAT, strict_float, strict_int
 from .param import FLOAT_MAX
 
 _IGNORED = {"o", "g", "s", "mtllib", "usemtl", "l", "p", "cstype", "deg", "vp", "#"}
@@ -75,9 +76,19 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def read(path) -> Mesh:
-    """Read an OBJ skin. Vertex order, UV seams and polygon order are kept as in the file."""
+    """Read an OBJ skin. Vertex order, UV seams and polygon order are kept as in the file.
+
+    The usual file (``v x y z``, ``vt u v``, ``vn``, triangles with one corner form and positive
+    indices) is read by :func:`_read_plain`, whole blocks at a time; anything else — and anything wrong
+    — by the statement-by-statement reader, which makes every error message."""
     path = Path(path)
     text = read_input(path, "OBJ file").decode("utf-8", errors="replace")
+    mesh = _read_plain(text, path)
+    return mesh if mesh is not None else _read_statements(text, path)
+
+
+def _read_statements(text: str, path: Path) -> Mesh:
+    """Every statement in turn: any file :func:`read` takes, and the messages naming the line."""
     P, C, VT, VN = [], [], [], []
     corners: list[tuple[int, int, int]] = []  # (v, vt, vn) 0-based, -1 = absent
     tris: list[tuple[int, int, int]] = []      # indices into corners
@@ -125,25 +136,103 @@ def read(path) -> Mesh:
         raise InputError("no vertices ('v' lines): is this an OBJ file?", path)
     if not tris:
         raise InputError("no faces ('f' lines): a skin needs triangles or polygons", path)
-    corners_a = np.asarray(corners, np.int64)
-    tri_c = np.asarray(tris, np.int64)
-    Pa = np.asarray(P, np.float32)
+    return _mesh(path, np.asarray(P, np.float32), np.asarray(C, np.float32) if C else None,
+                 np.asarray(VT, np.float32).reshape(-1, 2) if VT else None,
+                 np.asarray(VN, np.float64) if VN else None, np.asarray(corners, np.int64),
+                 np.asarray(tris, np.int64), np.asarray(face_of, np.int32))
+
+
+# _read_plain: the corner forms it takes (one for the whole file), as a pattern and the fields present
+_CORNER_FORMS = {1: (r"[0-9]+", (0,)), 2: (r"[0-9]+/[0-9]+", (0, 1)), 3: (r"[0-9]+/[0-9]+/[0-9]+", (0, 1, 2)),
+                 -2: (r"[0-9]+//[0-9]+", (0, 2))}
+_NUMBERS = re.compile(rf"(?:{FLOAT.pattern})(?: (?:{FLOAT.pattern}))*", re.IGNORECASE | re.ASCII)
+
+
+def _read_plain(text: str, path: Path) -> Mesh | None:
+    """The usual OBJ, read block by block: ``v`` with 3 numbers (or 6, a colour, on every one), ``vt`` with
+    2, ``vn`` with 3, faces all
+    triangles whose corners share one form (``v``, ``v/vt``, ``v//vn``, ``v/vt/vn``) with positive
+    indices to elements already read, and the statements :func:`read` ignores. The same checks as the
+    statement reader (plain decimals, finite, within range, indices in range); None where the file is
+    anything else or anything fails, and the statement reader then reads it (and names the fault)."""
+    blocks: dict[str, list[str]] = {"v": [], "vt": [], "vn": [], "f": []}
+    seen = []   # per face: (v, vt, vn) read before it
+    for line in text.split("\n"):
+        parts = line.split(None, 1)
+        if not parts:
+            continue
+        key = parts[0]
+        block = blocks.get(key)
+        if block is not None:
+            block.append(parts[1] if len(parts) > 1 else "")
+            if key == "f":
+                seen.append((len(blocks["v"]), len(blocks["vt"]), len(blocks["vn"])))
+        elif key not in _IGNORED and not key.startswith("#"):
+            return None
+    if not blocks["v"] or not blocks["f"]:
+        return None
+    numbers = {}
+    for key, n, most in (("v", 3, COORD_MAX), ("vt", 2, FLOAT_MAX), ("vn", 3, FLOAT_MAX)):
+        rows = [b.split() for b in blocks[key]]
+        if key == "v" and len(rows[0]) == 6:   # every vertex coloured (MeshLab's x y z r g b), or none
+            n = 6
+        if any(len(r) != n for r in rows):
+            return None
+        flat = " ".join(" ".join(r) for r in rows)
+        if rows and not _NUMBERS.fullmatch(flat):
+            return None
+        try:
+            a = np.array(flat.split(), np.float64).reshape(-1, n) if rows else np.zeros((0, n))
+        except ValueError:   # a spelling numpy parses otherwise than Python ("infinity"): the statements
+            return None
+        if not np.all(np.abs(a) <= most):   # NaN fails too
+            return None
+        numbers[key] = a
+    faces = [b.split() for b in blocks["f"]]
+    if any(len(f) != 3 for f in faces):
+        return None
+    first = faces[0][0]
+    form = -2 if "//" in first else first.count("/") + 1
+    if form not in _CORNER_FORMS:
+        return None
+    pattern, fields = _CORNER_FORMS[form]
+    flat = " ".join(" ".join(f) for f in faces)
+    if not re.fullmatch(rf"{pattern}(?: {pattern})*", flat, re.ASCII):
+        return None
+    idx = np.array(re.split(r"[ /]+", flat), np.int64).reshape(-1, len(fields))
+    limit = np.repeat(np.asarray(seen, np.int64)[:, list(fields)], 3, axis=0)
+    if not np.all((idx >= 1) & (idx <= limit)):
+        return None
+    corners = np.full((len(idx), 3), -1, np.int64)
+    corners[:, list(fields)] = idx - 1
+    F = len(faces)
+    v = numbers["v"].astype(np.float32)
+    return _mesh(path, np.ascontiguousarray(v[:, :3]), np.ascontiguousarray(v[:, 3:]) if v.shape[1] == 6 else None,
+                 numbers["vt"].astype(np.float32) if len(numbers["vt"]) else None,
+                 numbers["vn"] if len(numbers["vn"]) else None, corners,
+                 np.arange(3 * F, dtype=np.int64).reshape(F, 3), np.arange(F, dtype=np.int32))
+
+
+def _mesh(path: Path, Pa: np.ndarray, C, VT, VN, corners_a: np.ndarray, tri_c: np.ndarray,
+          face_of: np.ndarray) -> Mesh:
+    """The Mesh of what a reader gathered: vertices (V, 3) float32, colours or None, ``vt`` (T, 2) or
+    None, ``vn`` (N, 3) or None, corners (v, vt, vn) 0-based (-1: absent), triangles as corner triples,
+    each triangle's face."""
     triangles = corners_a[tri_c, 0].astype(np.int32)
     uv = np.zeros((len(triangles), 3, 2), np.float32)
-    if VT:
+    if VT is not None:
         vt = np.asarray(VT, np.float32)[:, :2]
         ci = corners_a[tri_c, 1]
         uv = np.where((ci >= 0)[..., None], vt[np.maximum(ci, 0)], 0).astype(np.float32)
     N = vertex_normals(Pa, triangles)
-    if VN:
+    if VN is not None:
         vn = _unit(np.asarray(VN, np.float64))
         has = corners_a[:, 2] >= 0
         acc = np.zeros((len(Pa), 3), np.float64)
         np.add.at(acc, corners_a[has, 0], vn[corners_a[has, 2]])
         ok = np.linalg.norm(acc, axis=1) > 1e-12
         N[ok] = _unit(acc[ok]).astype(np.float32)
-    return Mesh(P=Pa, N=N, triangles=triangles, uv=uv,
-                vertex_colour=np.asarray(C, np.float32) if C else None,
+    return Mesh(P=Pa, N=N, triangles=triangles, uv=uv, vertex_colour=C,
                 face=np.asarray(face_of, np.int32), path=str(path)).validate()
 
 

@@ -101,3 +101,83 @@ def test_real_file_spot(shared_data):
     assert len(np.unique(corners, axis=0)) == 3225  # one point per distinct (vertex, UV): the seams
     # the first v line of the file is vertex 0, kept where it was
     assert np.allclose(m.P[0], [0.348799, -0.334989, -0.083233])
+
+
+def _same_mesh(a, b):
+    for name in ("P", "N", "triangles", "uv", "face", "vertex_colour"):
+        x, y = getattr(a, name), getattr(b, name)
+        if (x is None) != (y is None) or (x is not None and (x.dtype != y.dtype or not np.array_equal(x, y))):
+            return name
+    return None
+
+
+PLAIN = {   # files the block reader takes, one per corner form, with and without colours
+    "v/vt/vn": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvn 0 0 2\n"
+               "f 1/1/1 2/2/1 3/3/1\nf 2/2/1 4/1/1 3/3/1\n",
+    "v//vn": "# c\nmtllib m.mtl\nv 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nvn 0 0 1\ns 1\nf 1//1 2//1 3//1\n",
+    "v/vt": "v -1.5e0 .25 +2\nv 1 0 0\nv 0 1 0\nvt 0.5 0.5\nvt 1 1\r\nf 1/1 2/2 3/1\r\n",
+    "v": "o x\ng y\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nusemtl z\n",
+}
+
+
+@pytest.mark.parametrize("form", sorted(PLAIN))
+def test_the_block_reader_takes_the_usual_files_and_agrees_with_the_statement_reader(tmp_path, form):
+    """The usual OBJ is read block by block (:func:`obj._read_plain`); the statement reader is the
+    reference: the same mesh, array for array, dtype for dtype."""
+    text = PLAIN[form]
+    fast = obj._read_plain(text, tmp_path / "f.obj")
+    assert fast is not None, form
+    assert _same_mesh(fast, obj._read_statements(text, tmp_path / "f.obj")) is None
+
+
+def test_the_block_reader_leaves_everything_else_to_the_statement_reader(tmp_path):
+    """Polygons, negative indices, mixed corner forms, w, partial colours, forward references, NaN,
+    unknown statements, numbers Python's float alone takes: not the block reader's (None); read()
+    then gives the statement reader's mesh or its error."""
+    base = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
+    others = [base + "f 1 2 3 4\n", base + "f -4 -3 -2\n", "v 0 0 0\nvt 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2 3\n",
+              base.replace("v 0 0 0", "v 0 0 0 1") + "f 1 2 3\n", base.replace("v 0 0 0", "v 0 0 0 1 1 1") + "f 1 2 3\n",
+              "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n", base.replace("v 1 0 0", "v nan 0 0") + "f 1 2 3\n",
+              base + "f 1 2 3\nbogus 1\n", base.replace("v 1 0 0", "v 1_0 0 0") + "f 1 2 3\n",
+              base.replace("v 1 0 0", "v infinity 0 0") + "f 1 2 3\n", base + "f 1 2 5\n", SAMPLE, base]
+    for text in others:
+        assert obj._read_plain(text, tmp_path / "f.obj") is None, text
+        (tmp_path / "f.obj").write_text(text)
+        try:
+            want = obj._read_statements(text, tmp_path / "f.obj")
+        except InputError as e:
+            with pytest.raises(InputError) as got:
+                obj.read(tmp_path / "f.obj")
+            assert str(got.value) == str(e)
+        else:
+            assert _same_mesh(obj.read(tmp_path / "f.obj"), want) is None
+
+
+def test_the_two_readers_agree_on_mutated_files(tmp_path):
+    """Differential fuzzing: mutations of the usual files (the fuzz harness's own mutators); whatever
+    the block reader takes, the statement reader reads to the same mesh."""
+    import random
+
+    from fuzzlib import mutate
+
+    rng = random.Random(14)
+    taken = 0
+    for i in range(400):
+        seed = PLAIN[sorted(PLAIN)[i % len(PLAIN)]].encode()
+        text = mutate(seed, "skin.obj", rng).decode("utf-8", errors="replace")
+        try:
+            fast = obj._read_plain(text, tmp_path / "f.obj")
+        except Exception as e:   # the block reader never raises: it hands the file on
+            pytest.fail(f"block reader raised {type(e).__name__}: {e} on {text!r}")
+        if fast is None:
+            continue
+        taken += 1
+        assert _same_mesh(fast, obj._read_statements(text, tmp_path / "f.obj")) is None, text
+    assert taken > 20
+
+
+def test_the_block_reader_reads_spot_as_the_statement_reader(shared_data):
+    p = shared_data / "spot" / "spot_triangulated.obj"
+    text = p.read_bytes().decode()
+    fast = obj._read_plain(text, p)
+    assert fast is not None and _same_mesh(fast, obj._read_statements(text, p)) is None
