@@ -97,8 +97,7 @@ class HairTexture:
             if len(part) < n_rows * self.per_row:
                 part = np.concatenate([part, np.zeros((n_rows * self.per_row - len(part), TEXELS_PER_HAIR, 4),
                                                       np.float32)])
-            self.texture.write(part.tobytes(), viewport=(0, lo // self.per_row,
-                                                         self.per_row * TEXELS_PER_HAIR, n_rows))
+            self.texture.write(part, viewport=(0, lo // self.per_row, self.per_row * TEXELS_PER_HAIR, n_rows))
 
     def use(self, unit: int):
         self.texture.use(location=unit)
@@ -116,7 +115,7 @@ class MotionTexture:
         rows = max(1, math.ceil(n / per_row))
         t = np.zeros((rows * per_row, TEXELS_NEXT, 4), np.float32)
         t[:n, :, 0:3] = P
-        self.texture = ctx.texture((per_row * TEXELS_NEXT, rows), 4, t.tobytes(), dtype="f4")
+        self.texture = ctx.texture((per_row * TEXELS_NEXT, rows), 4, t, dtype="f4")
         self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
 
     def use(self, unit: int):
@@ -230,7 +229,7 @@ class RibbonPass:
         if not len(ids):
             return
         # gl_VertexID of an indexed draw is the index itself: the hair's place in the texture
-        ibo = self.ctx.buffer(ids.astype(np.uint32).tobytes())
+        ibo = self.ctx.buffer(np.ascontiguousarray(ids, np.uint32))
         vao = self.ctx.vertex_array(self.program, [], index_buffer=ibo, index_element_size=4)
         try:
             for lo in range(0, len(ids), chunk):

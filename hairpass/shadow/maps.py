@@ -141,8 +141,8 @@ class ShadowMaps:
         pool = np.zeros(4 * pw * prow, np.uint32)
         if pools:
             pool[:base] = np.concatenate(pools)
-        self._index_tex = ctx.texture((width, rows), 2, atlas.tobytes(), dtype="u4")
-        self._pool_tex = ctx.texture((pw, prow), 4, pool.tobytes(), dtype="u4")
+        self._index_tex = ctx.texture((width, rows), 2, np.ascontiguousarray(atlas), dtype="u4")
+        self._pool_tex = ctx.texture((pw, prow), 4, np.ascontiguousarray(pool), dtype="u4")
         for t in (self._index_tex, self._pool_tex):
             t.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._uniforms = (row0, bases)

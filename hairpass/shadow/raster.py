@@ -70,7 +70,7 @@ class Geometry:
         if self.n_hairs:
             inst = np.concatenate([hairs.P.reshape(-1, 12), hairs.width, hairs.opacity], axis=1)
             self.hair_inst = np.ascontiguousarray(inst, np.float32)
-            self.hair_buffer = ctx.buffer(self.hair_inst.tobytes())
+            self.hair_buffer = ctx.buffer(self.hair_inst)   # the array itself: no bytes copy
         self.skin_vbo = self.skin_ibo = None
         self.n_triangles = 0
         if skin is not None and len(skin.triangles):
