@@ -127,6 +127,10 @@ def test_tiles_split_on_overflow_and_deep_lists_give_the_same_pixels(gl, monkeyp
     small = render_frame(sc, ctx=gl, hairs=hairs, stats=st_small, settings=small_settings)
     assert st_full["tiles_redone"] == 0 and st_small["tiles"] > 1 and st_small["tiles_redone"] == 0
     assert st_small["estimated_fragments"] == pytest.approx(st_full["fragments"], rel=0.1)
+    # the default pool is sized to the frame (its estimate, with a margin), not to pool_mb's 128 MiB
+    from hairpass.render import oit
+    assert st_full["fragments"] <= st_full["capacity"] < oit.pool_capacity(gl, RenderSettings().pool_mb)
+    assert st_full["capacity"] == max(oit.MIN_POOL, int(np.ceil(st_full["estimated_fragments"] * oit.POOL_MARGIN)))
     # an estimate far too low (none at all): the tiles overflow, are split and rendered again
     real = ribbons.footprint
     monkeypatch.setattr(ribbons, "footprint", lambda *a, **k: (real(*a, **k)[0], np.zeros(len(hairs), np.float32)))

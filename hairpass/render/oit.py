@@ -32,6 +32,20 @@ def pool_capacity(ctx, pool_mb: float) -> int:
     return max(1, min(int(pool_mb * (1 << 20)) // FRAGMENT_BYTES, max_storage_block(ctx) // NODE_BYTES))
 
 
+POOL_MARGIN = 1.3     # the pool holds this many times the frame's estimated fragments (when smaller than pool_mb)
+MIN_POOL = 1 << 16    # fragments, at least
+
+
+def pool_for(capacity: int, estimated: float) -> int:
+    """The pool a frame allocates: ``capacity`` (``[render] pool_mb``'s) or, where the frame needs less,
+    ``POOL_MARGIN`` times its estimated fragments. Every fragment's 20 bytes are touched when the pool
+    is made (about 1 ms a MB here), so a small frame should not pay for 128 MiB. The estimate is close
+    to the fragments drawn where nothing hides the hair (within 10 % in the tests) and high where the
+    skin does (it knows nothing of the holdout: twice the fragments on Spot); a tile that overflows all
+    the same is split and drawn again, never dropped."""
+    return int(max(1, min(capacity, max(MIN_POOL, np.ceil(estimated * POOL_MARGIN)))))
+
+
 @dataclass
 class TileStats:
     tiles: int = 0        # tiles resolved

@@ -64,9 +64,10 @@ class RenderSettings(Parameters):
         "bool", True, "shadow lookups average over what the pixel sees in the map (skin and hair); false: at the "
         "point, with the tent filter alone (aliases where a pixel covers several texels)")
     pool_mb: float = param(
-        "float", 128.0, "fragment pool per tile, MiB (20 bytes a fragment), capped by the driver's largest storage "
-        "block (llvmpipe: 128 MiB). Tiles are planned from a host estimate so that none should overflow; one "
-        "that does is split and rendered again", lo=0.01)
+        "float", 128.0, "fragment pool per tile at most, MiB (20 bytes a fragment), capped by the driver's largest "
+        "storage block (llvmpipe: 128 MiB); a frame that needs less gets 1.3× its estimated fragments. Tiles are "
+        "planned from the host's estimate so that none should overflow; one that does is split and rendered again",
+        lo=0.01)
     tile: int = param("int", 0, "largest tile side, pixels (0: as large as the pool and the output buffer allow)",
                       lo=0)
     chunk: int = param("int", 262144, "hairs uploaded and drawn per chunk", lo=1)
