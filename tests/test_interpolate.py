@@ -116,11 +116,29 @@ def test_deterministic_and_block_independent(sphere):
     assert not np.array_equal(a.P[: min(len(a), len(other))], other.P[: min(len(a), len(other))])
 
 
-def test_jit_kernel_equals_numpy_reference(sphere):
-    a = interpolate(sphere, InterpolateOptions(backend="jit"))
-    b = interpolate(sphere, InterpolateOptions(backend="numpy"))
+@pytest.mark.parametrize("modes", [{}, {"smooth_roots": "pn"}, {"smooth_roots": "phong"}, {"clump": 0.6},
+                                   {"lod_fraction": 0.5}])
+def test_jit_kernel_equals_numpy_reference(sphere, modes):
+    """Bit for bit in control-point mode, with every mode on top: the renderer picks numpy for small
+    grooms in a process without Dr.Jit (hairpass.render.sources.backend_for) and must not change a bit."""
+    a = interpolate(sphere, InterpolateOptions(backend="jit", **modes))
+    b = interpolate(sphere, InterpolateOptions(backend="numpy", **modes))
     for f in dataclasses.fields(Hairs):
         assert np.array_equal(getattr(a, f.name), getattr(b, f.name)), f.name
+
+
+def test_the_renderer_interpolates_small_grooms_with_numpy_until_drjit_is_imported(sphere, monkeypatch):
+    import sys
+
+    from hairpass.render import sources
+    from hairpass.scene import Hair
+
+    monkeypatch.delitem(sys.modules, "drjit", raising=False)
+    plain = Hair(control="x.xml")
+    assert sources.backend_for(sphere, plain) == "numpy"
+    assert sources.backend_for(sphere, Hair(control="x.xml", params=True)) == "jit"   # float32 growing
+    monkeypatch.setattr(sources, "JIT_FROM", 1)
+    assert sources.backend_for(sphere, plain) == "jit"
 
 
 def test_every_attribute_is_the_barycentric_blend():

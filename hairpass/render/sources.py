@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from .. import controlfile, curves, obj, rib
 from ..files import frame_path, has_pattern
-from ..interpolate import InterpolateOptions, interpolate
+from ..interpolate import InterpolateOptions, expected_count, interpolate
 from ..model import Hairs, Mesh
 from ..errors import InputError
 from ..scene import Hair
@@ -53,12 +54,27 @@ def load_hair(hair: Hair, frame=None, camera=None) -> Hairs:
         _note_rest_normals(ch, path)
         if hair.lod_hairs_per_pixel is not None and camera is None:
             raise InputError(f"{hair._where()} lod_hairs_per_pixel needs the scene's camera to see the hair")
-        parts.append(interpolate(ch, options(hair, camera)))
+        parts.append(interpolate(ch, options(hair, camera, backend=backend_for(ch, hair))))
     if hair.rib:
         parts.append(rib.read_curves(frame_file(hair.rib, frame)))
     for path in hair.curves:
         parts.append(curves.load(frame_file(path, frame)))
     return scale_opacity(Hairs.concat(parts), hair)
+
+
+# hairs: below this, a process that has not imported Dr.Jit interpolates with the numpy reference, which
+# takes less time than importing Dr.Jit does (30k hairs: 0.03 s against 0.32 s cold; 300k: 0.25 s both;
+# 3 M: 2.0 s against 0.94 s); the two give the same bits in control-point mode (tests/test_interpolate.py)
+JIT_FROM = 250_000
+
+
+def backend_for(ch, hair: Hair) -> str:
+    """gerrycurl's backend for one group's frame: "numpy" for a small groom in a process without Dr.Jit
+    yet (control-point mode only: parameter space grows in float32 on Dr.Jit, not bit for bit), else
+    "jit"."""
+    if hair.params or "drjit" in sys.modules or expected_count(ch) >= JIT_FROM:
+        return "jit"
+    return "numpy"
 
 
 _NOTED: set = set()
