@@ -361,3 +361,21 @@ def test_each_group_is_interpolated_once_and_cached_by_its_own_key(tmp_path):
     res = shots.render_shot(scene_path, tmp_path / "b" / "s.####.exr", [1], cache=cache_dir, progress=False)
     c = next(iter(shots.frames._caches.values()))
     assert res.ok and (c.misses, c.hits) == (1, 1) and len(list(cache_dir.rglob("*.npz"))) == 3
+
+
+def test_the_progress_bar_is_tqdm_when_asked_for_and_quiet_otherwise(capsys):
+    from tqdm import tqdm
+
+    from hairpass.shots import progress_bar
+
+    bar = progress_bar(3, True)
+    assert isinstance(bar, tqdm)
+    bar.close()
+    capsys.readouterr()
+    quiet = progress_bar(3, False)   # also what a run without a terminal gets: no tqdm import
+    assert not isinstance(quiet, tqdm)
+    quiet.update(1)
+    quiet.set_postfix_str("x")
+    quiet.write("hairpass: frame 2 failed: why")
+    quiet.close()
+    assert capsys.readouterr().err == "hairpass: frame 2 failed: why\n"

@@ -14,7 +14,6 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tqdm import tqdm
 
 from ..errors import InputError, RenderError
 from ..scene import load
@@ -123,8 +122,7 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
                     len(todo))
     cache_folder = _cache_arg(cache)
     jobs = [(scene_path, f, str(output_path(output, f)), cache_folder, cache_size) for f in todo]
-    bar = tqdm(total=len(jobs), unit="frame", desc="render", file=sys.stderr,
-               disable=(None if progress is None else not progress), dynamic_ncols=True)
+    bar = progress_bar(len(jobs), progress)
     done: dict = {}
 
     def on_done(job, r: FrameResult):
@@ -151,6 +149,32 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
     result.seconds = time.perf_counter() - t0
     _warn_changed(result, sources)
     return result
+
+
+class _Quiet:
+    """The bar where none is shown: its messages still go to stderr (tqdm, 60 ms to import, is not)."""
+
+    def set_postfix_str(self, *a, **k):
+        pass
+
+    def update(self, n=1):
+        pass
+
+    def write(self, text, file=None):
+        print(text, file=file or sys.stderr)
+
+    def close(self):
+        pass
+
+
+def progress_bar(total: int, progress: bool | None):
+    """A tqdm bar of ``total`` frames on stderr if ``progress`` (None: if stderr is a terminal), else one
+    that shows nothing but the messages written through it."""
+    if progress is False or (progress is None and not sys.stderr.isatty()):
+        return _Quiet()
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="frame", desc="render", file=sys.stderr, dynamic_ncols=True)
 
 
 def _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_behind):
