@@ -143,6 +143,45 @@ def test_tiles_split_on_overflow_and_deep_lists_give_the_same_pixels(gl, monkeyp
             assert np.abs(full.layers[name] - img.layers[name]).max() <= 1e-5, name
 
 
+def test_only_the_hairs_region_is_resolved_and_the_picture_is_the_same(gl, monkeypatch):
+    """Tiles cover only the rectangle the hairs' ribbons can reach (oit.hair_region); every channel is
+    0 outside it; the picture equals the one resolved over the whole frame, bit for bit."""
+    from hairpass.render import oit
+
+    sc = make_scene(res=(160, 120), lights=2)
+    rng = np.random.default_rng(4)
+    root = rng.uniform([0.2, 0.15, -0.1], [0.6, 0.45, 0.1], (150, 3))   # the upper right of the frame
+    P = np.stack([root, root + [0.05, 0.08, 0.0], root + [0.1, 0.12, 0.02], root + [0.15, 0.18, 0.02]], 1)
+    hairs = Hairs.from_arrays(P, width=[0.006, 0.003])
+    seen = []
+    real = oit.render_tiles
+    monkeypatch.setattr(oit, "render_tiles", lambda *a: (seen.append(a[7]), real(*a))[1])
+    st = {}
+    part = render_frame(sc, ctx=gl, hairs=hairs, stats=st)
+    region_tiles = list(seen[-1])
+    monkeypatch.setattr(oit, "hair_region", lambda bounds, W, H: (0, 0, W, H))
+    whole = render_frame(sc, ctx=gl, hairs=hairs)
+    x0 = min(t[0] for t in region_tiles)
+    y0 = min(t[1] for t in region_tiles)
+    x1 = max(t[0] + t[2] for t in region_tiles)
+    y1 = max(t[1] + t[3] for t in region_tiles)
+    assert (x1 - x0) * (y1 - y0) < 0.5 * 160 * 120                    # the region, not the frame
+    A = alpha(whole)
+    ys, xs = np.nonzero(A[::-1] > 0)                                  # GL rows (y up)
+    assert x0 <= xs.min() and xs.max() < x1 and y0 <= ys.min() and ys.max() < y1
+    for name in whole.layers:
+        assert np.array_equal(part.layers[name], whole.layers[name]), name
+
+
+def test_hair_region_bounds():
+    from hairpass.render.oit import hair_region
+
+    b = np.array([[10.2, 5.5, 30.1, 20.9], [-5, -5, 3.5, 2.0], [1, 1, -1, -1], [500, 500, 600, 600]], np.float32)
+    assert hair_region(b, 100, 80) == (0, 0, 31, 21)      # clipped at 0, the empty and the outside one left out
+    assert hair_region(b[2:], 100, 80) == (0, 0, 1, 1)    # no hair in the frame: one pixel
+    assert hair_region(np.zeros((0, 4), np.float32), 100, 80) == (0, 0, 1, 1)
+
+
 def plane(z, x0=-1.5, x1=0.0, y0=-1.5, y1=1.5) -> Mesh:
     P = np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]], np.float32)
     N = np.tile(np.array([[0, 0, 1]], np.float32), (4, 1))
@@ -343,6 +382,8 @@ def test_fragments_at_one_distance_blend_in_content_order_whatever_the_append_or
             return real(ctx, fbo, Fake(), lists, *args)
 
         monkeypatch.setattr(oit, "render_tiles", render_tiles)
+        # the lists above are the whole frame's: one tile of the whole frame, not the hair's region
+        monkeypatch.setattr(oit, "hair_region", lambda bounds, W, H: (0, 0, W, H))
         st = {}
         results.append(render_frame(make_scene(res=(W, H)), ctx=gl, stats=st, hairs=Hairs.from_arrays(
             straight([-0.5, 0.0, 0.0], [0.5, 0.0, 0.0]), width=[0.01, 0.01]),

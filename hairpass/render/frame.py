@@ -202,7 +202,9 @@ def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, s
     limits.check("fragments", estimate.total, f"{'the still' if frame is None else f'frame {frame}'} would draw about",
                  scene.path or None)
     capacity = oit.pool_for(capacity, estimate.total)
-    tiles = oit.plan_tiles_estimated(W, H, max_pixels, capacity, estimate, settings.tile)
+    # only where the hair can be: the rest of the frame's hair channels stay 0 unresolved
+    tiles = oit.plan_tiles_estimated(W, H, max_pixels, capacity, estimate, settings.tile,
+                                     region=oit.hair_region(bounds, W, H))
     return FramePlan(scene, frame, settings, hairs, skin, view, settings.layers, n_ch, capacity, tuple(tiles),
                      bounds, estimate, load_s, group, layout, next_P, skin_next)
 

@@ -100,15 +100,34 @@ class FragmentEstimate:
         return float(b(x + w, y + h) - b(x, y + h) - b(x + w, y) + b(x, y))
 
 
+def hair_region(bounds: np.ndarray, W: int, H: int) -> tuple[int, int, int, int]:
+    """(x, y, w, h) GL pixels: the smallest rectangle of the W x H frame holding every pixel a hair's
+    ribbon can reach (the union of the hairs' :func:`hairpass.render.ribbons.footprint` bounds, which
+    the per-tile draw trusts too); outside it no fragment is made, so the resolve's channels are 0
+    there without resolving. A 1-pixel region at the origin where no hair meets the frame."""
+    b = bounds[(bounds[:, 0] <= bounds[:, 2]) & (bounds[:, 2] > 0) & (bounds[:, 3] > 0)
+               & (bounds[:, 0] < W) & (bounds[:, 1] < H)] if len(bounds) else bounds
+    if not len(b):
+        return 0, 0, 1, 1
+    x0, y0 = max(0, int(np.floor(b[:, 0].min()))), max(0, int(np.floor(b[:, 1].min())))
+    x1, y1 = min(W, int(np.ceil(b[:, 2].max()))), min(H, int(np.ceil(b[:, 3].max())))
+    if x1 <= x0 or y1 <= y0:
+        return 0, 0, 1, 1
+    return x0, y0, x1 - x0, y1 - y0
+
+
 def plan_tiles_estimated(W: int, H: int, max_pixels: int, capacity: int, estimate: FragmentEstimate,
-                         max_side: int = 0, margin: float = 1.15) -> list[tuple[int, int, int, int]]:
-    """Tiles covering W x H, each at most ``max_pixels`` (and ``max_side``) and, by ``estimate``, at
-    most ``capacity / margin`` fragments: cut along the longer side where the estimated fragments
-    divide evenly (strips, or a grid where that makes the cuts shorter), so that no tile should
-    overflow and be rendered again (one that does still is)."""
+                         max_side: int = 0, margin: float = 1.15,
+                         region: tuple[int, int, int, int] | None = None) -> list[tuple[int, int, int, int]]:
+    """Tiles covering ``region`` (x, y, w, h; default the whole W x H frame: :func:`hair_region` is
+    where the hair is), each at most ``max_pixels`` (and ``max_side``) and, by ``estimate``, at most
+    ``capacity / margin`` fragments: cut along the longer side where the estimated fragments divide
+    evenly (strips, or a grid where that makes the cuts shorter), so that no tile should overflow and
+    be rendered again (one that does still is)."""
     budget = capacity / margin
     out = []
-    todo = plan_tiles(W, H, W * H, max_side)
+    rx, ry, rw, rh = region if region is not None else (0, 0, W, H)
+    todo = [(rx + x, ry + y, w, h) for x, y, w, h in plan_tiles(rw, rh, rw * rh, max_side)]
     while todo:
         x, y, w, h = tile = todo.pop()
         e = estimate.within(tile)
