@@ -39,7 +39,8 @@ def resample(a: np.ndarray, size: tuple[int, int], order: int = 1) -> np.ndarray
 
 @register
 class Read(Node):
-    """An EXR file's layers: the beauty as the main RGBA, every other layer passed along by name."""
+    """An EXR file's layers: the beauty as the main RGBA, every other layer passed along by name, over
+    the file's display window (a smaller data window, as hairpass writes, is 0 round it)."""
 
     inputs = ()
     params = (
@@ -95,7 +96,8 @@ _PREVIEW = (".png", ".jpg", ".jpeg")
 class Write(Node):
     """Writes its input to a file each time it is pulled and passes the input through.
 
-    `.exr`: the chosen layers, float, lossless. `.png` / `.jpg`: an 8-bit preview of the main layer
+    `.exr`: the chosen layers, float, lossless, the data window the box of the pixels with content
+    (the display window the whole picture). `.png` / `.jpg`: an 8-bit preview of the main layer
     through the display transform (alpha kept straight in PNG if `alpha` is set, otherwise the picture
     as seen over black).
     """
