@@ -143,25 +143,37 @@ def content_box(arrays, H: int, W: int) -> tuple[int, int, int, int]:
     """(y0, y1, x0, x1): the smallest box holding every pixel where any of ``arrays`` ((H, W) or
     (H, W, C)) is not 0 (NaN counts as content); one pixel at the top left where there is none (EXR's
     data window cannot be empty). Layers that are channel views of one (H, W, K) array (a render's)
-    are looked at once, through that array."""
-    blocks = {}
+    are looked at once, through that array; any other layer (a compositor's planar (C, H, W) array
+    seen as (H, W, C)) channel by channel, never copied."""
+    blocks, loose = {}, []
     for a in arrays:
-        b = _pixel_block(np.asarray(a), H, W)
-        blocks[id(b)] = b
+        a = np.asarray(a)
+        b = _pixel_block(a, H, W)
+        if b is None:
+            loose.append(a)
+        else:
+            blocks[id(b)] = b
     rows, cols = np.zeros(H, bool), np.zeros(W, bool)
     for b in blocks.values():
         nz = (b != 0).reshape(H, -1)
         rows |= nz.any(1)
         cols |= nz.any(0).reshape(W, -1).any(1)
+    if loose:
+        seen = np.zeros((H, W), bool)
+        for a in loose:
+            for i in range(a.shape[2] if a.ndim == 3 else 1):
+                seen |= (a[..., i] if a.ndim == 3 else a) != 0
+        rows |= seen.any(1)
+        cols |= seen.any(0)
     rows, cols = np.flatnonzero(rows), np.flatnonzero(cols)
     if not len(rows):
         return 0, 1, 0, 1
     return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
 
 
-def _pixel_block(a: np.ndarray, H: int, W: int) -> np.ndarray:
+def _pixel_block(a: np.ndarray, H: int, W: int) -> np.ndarray | None:
     """The C-contiguous (H, W, ...) array whose pixel (y, x) holds ``a``'s pixel (y, x) (``a``, or the
-    array it is a channel view of); a contiguous copy of ``a`` where there is none."""
+    array it is a channel view of), or None."""
     b = a
     while b is not None:
         if isinstance(b, np.ndarray) and b.flags.c_contiguous and b.shape[:2] == (H, W) \
@@ -170,7 +182,7 @@ def _pixel_block(a: np.ndarray, H: int, W: int) -> np.ndarray:
             if 0 <= lead < (b.strides[1] if b.ndim > 2 else b.itemsize):
                 return b
         b = b.base if isinstance(b, np.ndarray) else None
-    return np.ascontiguousarray(a)
+    return None
 
 
 def _box(x0: int, y0: int, x1: int, y1: int):

@@ -76,6 +76,9 @@ def test_content_box_of_views_flips_and_nothing():
     assert exr.content_box([layers["skin"]], H, W) == (18, 21, 11, 14)            # flipped rows 9-11
     assert exr.content_box([layers["skin"][..., 3]], H, W) == (18, 21, 11, 14)    # a 2-D view
     assert exr.content_box([np.zeros((H, W), np.float32)], H, W) == (0, 1, 0, 1)
+    planar = np.zeros((3, H, W), np.float32)                                      # the compositor's layout
+    planar[1, 2:5, 40:44] = 1.0
+    assert exr.content_box([planar.transpose(1, 2, 0)], H, W) == (2, 5, 40, 44)
     a = np.zeros((H, W, 3), np.float32)
     a[4, 5, 2] = -0.0                                                             # -0 is 0
     a[29, 49, 1] = -1e-30

@@ -65,6 +65,13 @@ def plan_tiles(W: int, H: int, max_pixels: int, max_side: int = 0) -> list[tuple
     return [(x, y, min(tw, W - x), min(th, H - y)) for y in range(0, H, th) for x in range(0, W, tw)]
 
 
+def in_frame(bounds: np.ndarray, W: int, H: int) -> np.ndarray:
+    """(N,) bool: which hairs' bounds (x0, y0, x1, y1 GL pixels) are drawn (not culled: x0 <= x1) and
+    meet the W x H frame."""
+    return (bounds[:, 0] <= bounds[:, 2]) & (bounds[:, 2] > 0) & (bounds[:, 3] > 0) \
+        & (bounds[:, 0] < W) & (bounds[:, 1] < H)
+
+
 class FragmentEstimate:
     """Where the fragments will be, from the host's per-hair estimates: a summed-area table over
     ``cell`` x ``cell`` pixel cells (each hair's estimate in the cell of its bounds' centre),
@@ -73,8 +80,7 @@ class FragmentEstimate:
     def __init__(self, W: int, H: int, bounds: np.ndarray, frags: np.ndarray, cell: int = 16):
         self.cell = cell
         nx, ny = -(-W // cell), -(-H // cell)
-        keep = (bounds[:, 0] <= bounds[:, 2]) & (bounds[:, 2] > 0) & (bounds[:, 3] > 0) \
-            & (bounds[:, 0] < W) & (bounds[:, 1] < H)
+        keep = in_frame(bounds, W, H)
         b = bounds[keep]
         cx = np.clip(((b[:, 0] + b[:, 2]) * (0.5 / cell)).astype(np.int64), 0, nx - 1)
         cy = np.clip(((b[:, 1] + b[:, 3]) * (0.5 / cell)).astype(np.int64), 0, ny - 1)
@@ -105,8 +111,7 @@ def hair_region(bounds: np.ndarray, W: int, H: int) -> tuple[int, int, int, int]
     ribbon can reach (the union of the hairs' :func:`hairpass.render.ribbons.footprint` bounds, which
     the per-tile draw trusts too); outside it no fragment is made, so the resolve's channels are 0
     there without resolving. A 1-pixel region at the origin where no hair meets the frame."""
-    b = bounds[(bounds[:, 0] <= bounds[:, 2]) & (bounds[:, 2] > 0) & (bounds[:, 3] > 0)
-               & (bounds[:, 0] < W) & (bounds[:, 1] < H)] if len(bounds) else bounds
+    b = bounds[in_frame(bounds, W, H)]
     if not len(b):
         return 0, 0, 1, 1
     x0, y0 = max(0, int(np.floor(b[:, 0].min()))), max(0, int(np.floor(b[:, 1].min())))
