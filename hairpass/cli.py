@@ -9,10 +9,16 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 import time
 
 IMPORTED = time.perf_counter()   # for start-up timings where /proc is not there
+
+# numpy's products here are small (4x4 transforms, a few thousand rows): OpenBLAS's threads would spin on
+# after each one, taking a core from llvmpipe's (interleaved A/B: 0.5-1 s less CPU a 30k frame). Before
+# numpy's first import; a value the user set stays, and the write-behind and farm workers inherit it.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from . import __version__, limits
 from .errors import HairpassError

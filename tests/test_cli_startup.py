@@ -57,3 +57,24 @@ def test_render_stats_file(tmp_path):
         assert phases <= set(f["stats"]) and all(f["stats"][k] >= 0 for k in phases)
         # the phases are parts of the frame, one after another: they add up to no more than its total
         assert sum(f["stats"][k] for k in phases) <= f["stats"]["total_s"] + 1e-6
+
+
+BLAS_PROBE = """
+import os
+from hairpass import cli
+import numpy
+print(os.environ.get("OPENBLAS_NUM_THREADS"))
+"""
+
+
+def test_the_command_keeps_openblas_to_one_thread_unless_told():
+    """OpenBLAS's idle threads spin after each product, taking a core from llvmpipe's: the command sets
+    one thread before numpy loads (its children inherit it); a value the user set is kept."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    r = subprocess.run([sys.executable, "-c", BLAS_PROBE], capture_output=True, text=True, env=env)
+    assert r.returncode == 0 and r.stdout.strip() == "1", r.stderr
+    r = subprocess.run([sys.executable, "-c", BLAS_PROBE], capture_output=True, text=True,
+                       env={**env, "OPENBLAS_NUM_THREADS": "2"})
+    assert r.returncode == 0 and r.stdout.strip() == "2", r.stderr
