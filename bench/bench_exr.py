@@ -37,6 +37,7 @@ def main():
     if a.frame:
         img = exr.read(a.frame)
         layers, meta = img.layers, {k: v for k, v in img.meta.items() if k in ("glRenderer", "hairCount")}
+        whole, place = layers, {}
         print(f"frame: {a.frame}")
     else:
         import spot_scene
@@ -45,8 +46,10 @@ def main():
 
         sc = load(spot_scene.scene(Path(a.work)))
         t = time.perf_counter()
-        img = render.render_frame(sc, None, gl.shared_context())
+        # what write_frame writes: the layers of the frame's window (the part with hair or skin), placed
+        img = render.render_frame(sc, None, gl.shared_context(), windowed=True)
         layers, meta = img.layers, img.meta
+        whole, place = img.whole().layers, dict(offset=img.offset, size=img.size)
         print(f"frame: Spot, {meta['hairCount']} hairs, 1920x1080, rendered in {time.perf_counter() - t:.1f} s "
               f"({meta['glRenderer']})")
     n_ch = sum(v.shape[2] for v in layers.values())
@@ -56,12 +59,14 @@ def main():
 
     out = Path(tempfile.mkdtemp(prefix="bench_exr.", dir=a.work if os.path.isdir(a.work) else None))
     H, W = next(iter(layers.values())).shape[:2]
+    FH, FW = next(iter(whole.values())).shape[:2]
     t = time.perf_counter()
     box = exr.content_box(layers.values(), H, W)
     t_box = time.perf_counter() - t
     y0, y1, x0, x1 = box
-    print(f"content box (the data window of crop = true): {x1 - x0}x{y1 - y0} of {W}x{H} = "
-          f"{(x1 - x0) * (y1 - y0) / (W * H):.0%} of the pixels, found in {t_box:.3f} s")
+    print(f"content box (the data window of crop = true): {x1 - x0}x{y1 - y0} of {FW}x{FH} = "
+          f"{(x1 - x0) * (y1 - y0) / (FW * FH):.0%} of the pixels, found in {t_box:.3f} s (in the renderer's "
+          f"{W}x{H} window)")
     variants = [  # name, compression, half, OpenEXR global threads, crop
         ("float ZIP, 1 thread (before)", "zip", False, 0, False),
         ("float ZIP, threads, whole", "zip", False, exr.THREADS, False),
@@ -79,7 +84,10 @@ def main():
             OpenEXR.set_global_thread_count(threads)
             path = out / f"{name.replace(', ', '_').replace(' ', '_')}.exr"
             t, c = time.perf_counter(), time.process_time()
-            exr.write(path, layers, meta, compression=comp, half=half, crop=crop)
+            if crop is False:   # every pixel: the whole frame's layers
+                exr.write(path, whole, meta, compression=comp, half=half, crop=False)
+            else:
+                exr.write(path, layers, meta, compression=comp, half=half, crop=crop, **place)
             dt, dc = time.perf_counter() - t, time.process_time() - c
             if dt < best[name][0]:
                 best[name] = (dt, path.stat().st_size, dc)
@@ -102,7 +110,7 @@ def main():
     worst = 0.0
     for name, arr in back.layers.items():
         if name in halves or name == "":
-            ref = layers[name][..., :3] if name == "" else layers[name]
+            ref = whole[name][..., :3] if name == "" else whole[name]
             got = arr[..., :3] if name == "" else arr
             nz = np.abs(ref) > 1e-4
             if nz.any():
@@ -112,11 +120,11 @@ def main():
     if available():
         hand, wrote = [], []
         with WriteBehind() as w:
-            w.submit(out / "wb_warm.exr", layers, meta, crop=box)   # starts the writer, touches the block
+            w.submit(out / "wb_warm.exr", layers, meta, crop=box, **place)   # starts the writer, touches the block
             w.drain()
             for i in range(a.repeat):
                 t = time.perf_counter()
-                w.submit(out / f"wb{i}.exr", layers, meta, crop=box, key=i)
+                w.submit(out / f"wb{i}.exr", layers, meta, crop=box, key=i, **place)
                 hand.append(time.perf_counter() - t)
                 (o,) = w.drain()
                 assert o.ok, o.message

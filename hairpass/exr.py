@@ -61,20 +61,41 @@ def channel_names(layer: str, n: int) -> list[str]:
 
 @dataclass
 class Image:
-    """Layers of one frame. ``layers``: name -> (H, W, C) float32; "" is the beauty RGBA."""
+    """Layers of one frame. ``layers``: name -> (H, W, C) float32; "" is the beauty RGBA.
+
+    ``offset`` (x, y; row 0 at the top) and ``size`` (width, height): where the layers lie in the whole
+    picture (the EXR's display window) when they hold only part of it — the renderer's window, 0 outside
+    by EXR's convention; size None: the layers are the whole picture.
+    """
 
     layers: dict[str, np.ndarray] = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    offset: tuple[int, int] = (0, 0)
+    size: tuple[int, int] | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
+        """(rows, columns) of the layers."""
         for a in self.layers.values():
             return a.shape[:2]
         return (0, 0)
 
+    def whole(self) -> "Image":
+        """This Image with its layers the whole picture (0 round the part they held); itself if they are."""
+        h, w = self.shape
+        if self.size is None or (self.offset == (0, 0) and tuple(self.size) == (w, h)):
+            return self
+        (x, y), (W, H) = self.offset, self.size
+        layers = {}
+        for name, a in self.layers.items():
+            full = np.zeros((H, W, *a.shape[2:]), a.dtype)
+            full[y:y + h, x:x + w] = a
+            layers[name] = full
+        return Image(layers, self.meta)
+
 
 def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compression: str = "zip",
-          half=False, crop=True) -> list[str]:
+          half=False, crop=True, offset=(0, 0), size=None) -> list[str]:
     """Write ``layers`` (name -> (H, W) or (H, W, C) float arrays) as one multi-layer EXR, atomically.
 
     ``crop``: the file's data window is the box of the pixels where any channel is not 0 (the display
@@ -82,6 +103,10 @@ def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compres
     are 0 by EXR's convention, so nothing is lost, and a frame whose hair and skin fill a third of it is
     written (and read) about three times faster. False: every pixel is stored; a box (y0, y1, x0, x1)
     (:func:`content_box` of these layers, found before): that box.
+
+    ``offset`` (x, y; row 0 at the top) and ``size`` (width, height): the layers are the pixels from
+    ``offset`` of a picture of ``size`` (the display window; default the layers' extent from
+    ``offset``), 0 elsewhere — :class:`Image`'s fields of the same names; the data window lies within.
 
     ``half``: which channels to store as 16-bit floats — False (none: float32, the default), True
     (all), or a collection of names, each a layer (``"diffuse_key"``, ``""`` for the beauty) or a
@@ -104,6 +129,10 @@ def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compres
             raise ValueError(f"layer '{name}' is {a.shape[:2]}, the others {shape}")
         arrays[name] = a
     H, W = shape if shape is not None else (1, 1)
+    ox, oy = (int(v) for v in offset)
+    FW, FH = (int(v) for v in size) if size is not None else (ox + W, oy + H)
+    if ox < 0 or oy < 0 or ox + W > FW or oy + H > FH:
+        raise ValueError(f"layers of {W}x{H} at ({ox}, {oy}) are not within the {FW}x{FH} picture")
     if isinstance(crop, (bool, np.bool_)):
         y0, y1, x0, x1 = content_box(arrays.values(), H, W) if crop else (0, H, 0, W)
     else:
@@ -113,16 +142,15 @@ def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compres
     channels = {}
     halves: list[str] = []
     too_big: list[str] = []
-    for name, a in arrays.items():
-        for i, cname in enumerate(channel_names(name, a.shape[2])):
-            plane = a[y0:y1, x0:x1, i]
+    for name, planes in _planes(arrays, (y0, y1, x0, x1), H, W).items():
+        for cname, plane in zip(channel_names(name, len(planes)), planes):
             if _wants_half(half, name, cname):
                 if _fits_half(plane):
-                    channels[cname] = np.ascontiguousarray(plane, dtype=np.float16)
+                    channels[cname] = plane.astype(np.float16)
                     halves.append(cname)
                     continue
                 too_big.append(cname)
-            channels[cname] = np.ascontiguousarray(plane, dtype=np.float32)
+            channels[cname] = plane
     if too_big:
         log.warning("%s: %s exceed half's range (|x| > %g or not finite): written as float32", Path(path).name,
                     ", ".join(too_big), HALF_MAX)
@@ -130,8 +158,8 @@ def write(path, layers: dict[str, np.ndarray], meta: dict | None = None, compres
     for k, v in (meta or {}).items():
         if k not in (HALF_ATTR, "dataWindow", "displayWindow"):
             header[k] = _meta_value(v)
-    header["displayWindow"] = _box(0, 0, W, H)
-    header["dataWindow"] = _box(x0, y0, x1, y1)
+    header["displayWindow"] = _box(0, 0, FW, FH)
+    header["dataWindow"] = _box(ox + x0, oy + y0, ox + x1, oy + y1)
     if halves:
         header[HALF_ATTR] = ",".join(sorted(halves))
     with atomic_path(path, suffix=".exr") as tmp:
@@ -183,6 +211,38 @@ def _pixel_block(a: np.ndarray, H: int, W: int) -> np.ndarray | None:
                 return b
         b = b.base if isinstance(b, np.ndarray) else None
     return None
+
+
+def _planes(arrays: dict, box, H: int, W: int) -> dict[str, np.ndarray]:
+    """Each layer's channels within ``box`` (y0, y1, x0, x1) as a C-contiguous float32 (C, h, w) array
+    (what the bindings take: they ignore strides). Layers that are channel views of one pixel block (a
+    render's) share one de-interleaved copy of its box, made once; the others get their own."""
+    y0, y1, x0, x1 = box
+    made: dict[int, np.ndarray] = {}
+    out = {}
+    for name, a in arrays.items():
+        b = _pixel_block(a, H, W)
+        if b is None or b.ndim != 3 or b.dtype != np.float32 or a.strides[2] <= 0 or a.strides[2] % b.itemsize:
+            out[name] = _deinterleave(a[y0:y1, x0:x1])
+            continue
+        if id(b) not in made:
+            made[id(b)] = _deinterleave(b[y0:y1, x0:x1])
+        first = (a.__array_interface__["data"][0] - b.__array_interface__["data"][0]) // b.itemsize
+        step = a.strides[2] // b.itemsize
+        out[name] = made[id(b)][first:first + step * (a.shape[2] - 1) + 1:step]
+    return out
+
+
+def _deinterleave(v: np.ndarray) -> np.ndarray:
+    """(h, w, C) any strides -> C-contiguous float32 (C, h, w), a few rows at a time: each block of rows
+    stays in the cache while its C channels are taken out (5x quicker than a channel at a time, each
+    pass over the whole array, on the 28 channels of a render's hair)."""
+    h, w, c = v.shape
+    out = np.empty((c, h, w), np.float32)
+    rows = max(1, (1 << 20) // max(1, w * c * v.itemsize))
+    for r in range(0, h, rows):
+        out[:, r:r + rows] = v[r:r + rows].transpose(2, 0, 1)
+    return out
 
 
 def _box(x0: int, y0: int, x1: int, y1: int):

@@ -128,6 +128,49 @@ def test_a_file_with_overscan_or_an_offset_window_reads_as_its_display_window(tm
         exr.read(tmp_path / "huge.exr")
 
 
+@pytest.mark.parametrize("crop", [True, False])
+def test_every_kind_of_layer_view_is_written_as_its_pixels(tmp_path, crop):
+    """The writer de-interleaves a render's pixel block once for all the layers that are channel views
+    of it: stepped and reversed channel views, a flipped one, a 2-D plane, a float64 layer and a
+    broadcast one all read back as their own pixels."""
+    rng = np.random.default_rng(3)
+    big = np.zeros((H, W, 12), np.float32)
+    big[4:25, 6:40] = rng.uniform(-2, 2, (21, 34, 12))
+    layers = {"": big[..., 0:4], "stepped": big[..., 4:10:2], "reversed": big[..., 11:8:-1],
+              "flipped": big[::-1, :, 3:6], "plane": big[..., 7], "wide": rng.random((H, W, 5)),
+              "same": np.broadcast_to(big[..., 1:2], (H, W, 3)), "tail": big[..., 10:12]}
+    exr.write(tmp_path / "v.exr", layers, crop=crop)
+    back = exr.read(tmp_path / "v.exr")
+    for name, a in layers.items():
+        a = np.asarray(a, np.float32)
+        np.testing.assert_array_equal(back.layers[name], a if a.ndim == 3 else a[..., None], err_msg=name)
+
+
+def test_layers_of_part_of_the_picture_are_placed_by_offset_and_size(tmp_path):
+    """The renderer's window: layers holding the pixels from ``offset`` of a ``size`` picture are written
+    with that display window and a data window inside it (the crop found in the layers, moved by the
+    offset); read back, they are in place and 0 round them."""
+    part = picture()
+    h, w = part[""].shape[:2]
+    exr.write(tmp_path / "p.exr", part, offset=(30, 12), size=(200, 100))
+    hdr, _ = header_and_pixels(tmp_path / "p.exr")
+    (dx0, dy0), (dx1, dy1) = hdr["dataWindow"]
+    assert [list(v) for v in hdr["displayWindow"]] == [[0, 0], [199, 99]]
+    y0, y1, x0, x1 = exr.content_box(part.values(), h, w)
+    assert (dx0, dy0, dx1 + 1, dy1 + 1) == (30 + x0, 12 + y0, 30 + x1, 12 + y1)
+    back = exr.read(tmp_path / "p.exr")
+    for name, a in part.items():
+        full = np.zeros((100, 200, a.shape[2]), np.float32)
+        full[12:12 + h, 30:30 + w] = a
+        np.testing.assert_array_equal(back.layers[name], full, err_msg=name)
+    # the Image's fields of the same names, and its whole picture
+    whole = exr.Image(part, {}, offset=(30, 12), size=(200, 100)).whole()
+    for name in part:
+        np.testing.assert_array_equal(whole.layers[name], back.layers[name], err_msg=name)
+    with pytest.raises(ValueError, match="not within"):
+        exr.write(tmp_path / "q.exr", part, offset=(190, 0), size=(200, 100))
+
+
 def test_a_rendered_frame_is_cropped_and_complete(tmp_path):
     """Through the renderer: the file's data window holds every pixel with hair or skin (the picture
     read back equals the one rendered with ``crop = false``), and --resume's check accepts it."""

@@ -265,6 +265,8 @@ def test_write_frame_is_lossless_with_metadata(gl, tmp_path):
     hairs = random_hairs(50)
     path = tmp_path / "out.0003.exr"
     img = write_frame(sc, 3, path, ctx=gl, hairs=hairs, skin=plane(-0.5))
+    assert img.size == tuple(sc.camera.resolution)   # the frame's window, placed in the picture
+    img = img.whole()
     back = exr.read(path)
     assert set(back.layers) == set(img.layers)
     assert {"", "colour", "depth", "diffuse_l0", "specular_l0", "shadow_l0", "skin", "skin_l0",
@@ -401,3 +403,48 @@ def test_fragments_at_one_distance_blend_in_content_order_whatever_the_append_or
     append = np.arange(12)[::-1]           # the list walked from its head: the last appended first
     w_append = a[append] * np.cumprod(np.r_[1.0, 1.0 - a[append][:-1]])
     assert abs(np.sum(w_append * v[append]) - np.sum(w * v[s])) > 1e-3   # the order does matter here
+
+
+def corner_scene():
+    """Hair in the upper right, a skin plane in the lower left: the frame's window is their union, with
+    empty pixels inside it and outside."""
+    sc = make_scene(res=(160, 120), lights=2, skin=True)
+    h = random_hairs(200, seed=4)
+    P = h.P * 0.3 + np.array([0.55, 0.35, 0.0], np.float32)
+    return sc, replace(h, P=P.astype(np.float32)), plane(-0.5, x0=-1.2, x1=-0.6, y0=-0.8, y1=-0.3)
+
+
+@pytest.mark.parametrize("case", ["corners", "motion+crypto", "one sample", "behind the eye", "nothing"])
+def test_the_frame_window_holds_every_pixel_drawn(gl, case):
+    """With ``[render] crop`` the layers are made only for the frame's window (the union of the hair's
+    region and the skin's projected box, :func:`content_window`); placed in the picture they are, bit
+    for bit, the whole frame's render (``crop = false``). A skin reaching behind the eye makes it the
+    whole frame; nothing in view, one pixel."""
+    sc, hairs, skin = corner_scene()
+    settings = sc.render
+    if case == "motion+crypto":
+        settings = replace(settings, layers=settings.layers + ("motion", "cryptomatte"))
+    if case == "one sample":
+        settings = replace(settings, skin_samples=1)
+    if case == "behind the eye":   # one corner behind the camera (z = 4)
+        skin = Mesh(np.array([[-1, -1, -0.5], [1, -1, -0.5], [0, -1, 6]], np.float32), np.tile([[0, 1, 0]], (3, 1))
+                    .astype(np.float32), np.array([[0, 1, 2]], np.int32), np.zeros((1, 3, 2), np.float32)).validate()
+    if case == "nothing":
+        hairs, skin = replace(hairs, P=(hairs.P + np.array([0, 0, 9], np.float32))), None
+        sc = replace(sc, skin=None)
+    win = render_frame(sc, ctx=gl, hairs=hairs, skin=skin, settings=settings, windowed=True)
+    full = render_frame(sc, ctx=gl, hairs=hairs, skin=skin, settings=replace(settings, crop=False))
+    W, H = sc.camera.resolution
+    assert win.size == (W, H) and full.shape == (H, W)
+    h, w = win.shape
+    if case == "behind the eye":
+        assert (h, w) == (H, W)
+    elif case == "nothing":
+        assert (h, w) == (1, 1) and not any(a.any() for a in full.layers.values())
+    else:
+        assert h * w < 0.6 * H * W   # hair and skin in two corners: the window is a part of the frame
+        assert alpha(full).max() > 0.5 and full.layers["skin"][..., 3].max() == 1.0
+    placed = win.whole()
+    assert placed.layers.keys() == full.layers.keys()
+    for name in full.layers:
+        np.testing.assert_array_equal(placed.layers[name], full.layers[name], err_msg=name)

@@ -69,12 +69,15 @@ def test_the_writer_writes_the_bytes_exr_write_writes(tmp_path):
     with WriteBehind() as w:
         w.submit(tmp_path / "a.exr", L, meta, half={"R", "G", "B"}, key="a")
         w.submit(tmp_path / "b.exr", L, meta, compression="piz", key="b")
-        (a, b) = w.drain()
-    assert a.ok and b.ok and a.half == ("B", "G", "R") and b.half == ()
+        # the renderer's window: the layers placed in a larger picture
+        w.submit(tmp_path / "c.exr", L, meta, offset=(7, 3), size=(80, 40), key="c")
+        (a, b, c) = w.drain()
+    assert a.ok and b.ok and c.ok and a.half == ("B", "G", "R") and b.half == ()
     exr.write(tmp_path / "ref_a.exr", L, meta, half={"R", "G", "B"})
     exr.write(tmp_path / "ref_b.exr", L, meta, compression="piz")
-    assert (tmp_path / "a.exr").read_bytes() == (tmp_path / "ref_a.exr").read_bytes()
-    assert (tmp_path / "b.exr").read_bytes() == (tmp_path / "ref_b.exr").read_bytes()
+    exr.write(tmp_path / "ref_c.exr", L, meta, offset=(7, 3), size=(80, 40))
+    for name in "abc":
+        assert (tmp_path / f"{name}.exr").read_bytes() == (tmp_path / f"ref_{name}.exr").read_bytes(), name
 
 
 def test_a_killed_writer_never_reports_a_missing_file_done_and_is_started_again(tmp_path):

@@ -37,7 +37,7 @@ from ..scene.render import half_channels
 from . import camera as camera_mod
 from . import oit, passes, ribbons, sources
 from .camera import View
-from .skin import SkinInputs, render_skin
+from .skin import SkinInputs, render_skin, screen_box
 from .uniforms import ShadingInputs, ShadingMaps, load_maps
 
 log = logging.getLogger("hairpass.render")
@@ -59,7 +59,8 @@ class FramePlan:
     group: (H,) uint16 each hair's group, or None for a scene of one; layout: where the optional
     channels go (:class:`passes.Layout`); next_P: (H, 4, 3) float32 the hairs' control points on the
     next frame (the motion layer), or None; skin_next: (V, 3) float32 the skin's vertices on the next
-    frame (the motion layer, where the scene has a skin), or None.
+    frame (the motion layer, where the scene has a skin), or None; window: (x, y, w, h) GL pixels (y up)
+    of the frame that anything is drawn in (:func:`content_window`): the layers are made this size.
     """
 
     scene: Scene
@@ -79,10 +80,16 @@ class FramePlan:
     layout: passes.Layout | None = None
     next_P: np.ndarray | None = None
     skin_next: np.ndarray | None = None
+    window: tuple[int, int, int, int] | None = None
 
     @property
     def resolution(self) -> tuple[int, int]:
         return self.view.resolution
+
+    @property
+    def box(self) -> tuple[int, int, int, int]:
+        """:attr:`window`, or the whole frame."""
+        return self.window if self.window is not None else (0, 0, *self.resolution)
 
     @property
     def max_tile(self) -> int:
@@ -205,8 +212,33 @@ def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, s
     # only where the hair can be: the rest of the frame's hair channels stay 0 unresolved
     tiles = oit.plan_tiles_estimated(W, H, max_pixels, capacity, estimate, settings.tile,
                                      region=oit.hair_region(bounds, W, H))
+    window = content_window(view, bounds, skin) if settings.crop else None
     return FramePlan(scene, frame, settings, hairs, skin, view, settings.layers, n_ch, capacity, tuple(tiles),
-                     bounds, estimate, load_s, group, layout, next_P, skin_next)
+                     bounds, estimate, load_s, group, layout, next_P, skin_next, window)
+
+
+def content_window(view: View, bounds: np.ndarray, skin: Mesh | None) -> tuple[int, int, int, int]:
+    """(x, y, w, h) GL pixels (y up): the part of the frame anything is drawn in — the union of the
+    hair's region (:func:`oit.hair_region`, the pixels its ribbons can reach) and the skin's
+    :func:`~hairpass.render.skin.screen_box`. Every layer is 0 outside it (the EXR's convention outside
+    its data window), so the layers, their reads from GL and their copies are this size, not the
+    frame's: Spot at 1080p fills a third of it. The whole frame where the skin reaches behind the eye;
+    one pixel at the origin where nothing is in view."""
+    W, H = view.resolution
+    boxes = []
+    if oit.in_frame(bounds, W, H).any():
+        boxes.append(oit.hair_region(bounds, W, H))
+    if skin is not None and len(skin.triangles):
+        b = screen_box(skin, view)
+        if b is None:
+            return 0, 0, W, H
+        if b[2] > 0 and b[3] > 0:
+            boxes.append(b)
+    if not boxes:
+        return 0, 0, 1, 1
+    x0, y0 = min(b[0] for b in boxes), min(b[1] for b in boxes)
+    x1, y1 = max(b[0] + b[2] for b in boxes), max(b[1] + b[3] for b in boxes)
+    return x0, y0, x1 - x0, y1 - y0
 
 
 @dataclass
@@ -310,13 +342,13 @@ def group_defines(p: FramePlan) -> dict:
 
 
 def draw_skin(ctx, p: FramePlan, objs: FrameObjects) -> dict:
-    """The skin pass: fills ``objs.depth`` and returns the skin's layers (GL orientation; zeros where
-    the scene has a ``[skin]`` but the frame's mesh has no triangles)."""
+    """The skin pass: fills ``objs.depth`` and returns the skin's layers within the plan's window (GL
+    orientation; zeros where the scene has a ``[skin]`` but the frame's mesh has no triangles)."""
     scene = p.scene
     layers = render_skin(ctx, SkinInputs(p.skin, p.view, objs.depth, objs.shading, p.settings.skin_samples,
-                                         p.settings.shadow_footprint, p.skin_next))
+                                         p.settings.shadow_footprint, p.skin_next, p.box))
     if scene.skin is not None and not layers:
-        W, H = p.resolution
+        W, H = p.box[2:]
         layers = {"skin": np.zeros((H, W, 4), np.float32)}
         for l in scene.lights:
             layers[f"skin_{l.name}"] = np.zeros((H, W, 3), np.float32)
@@ -325,7 +357,8 @@ def draw_skin(ctx, p: FramePlan, objs: FrameObjects) -> dict:
 
 
 def draw_hair(ctx, p: FramePlan, objs: FrameObjects) -> tuple[np.ndarray, oit.TileStats]:
-    """Every tile's fragments drawn and resolved: (H, W, channels) float32, row 0 at the top."""
+    """Every tile's fragments drawn and resolved: (h, w, channels) float32 of the plan's window, row 0
+    at the top."""
     rib, res, fbo = objs.ribbons, objs.resolve, objs.fbo
     objs.hair.use(HAIR_UNIT)
     rib.set_view(p.view, HAIR_UNIT)
@@ -348,14 +381,14 @@ def draw_hair(ctx, p: FramePlan, objs: FrameObjects) -> tuple[np.ndarray, oit.Ti
     fbo.depth_mask = False
     objs.lists.bind()
     out = oit.render_tiles(ctx, fbo, rib, objs.lists, res, len(p.hairs), p.resolution, list(p.tiles),
-                           p.settings.chunk)
+                           p.settings.chunk, p.box)
     fbo.depth_mask = True
     return out
 
 
 def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=None, scale: int = 1,
                  settings: RenderSettings | None = None, stats: dict | None = None,
-                 shadow_cache=None, loader=None) -> exr.Image:
+                 shadow_cache=None, loader=None, windowed: bool = False) -> exr.Image:
     """Render ``frame`` of ``scene`` (its hair and skin loaded unless given) into an
     :class:`~hairpass.exr.Image`: the layers of :func:`hairpass.render.passes.layer_names`, row 0 at
     the top, and the metadata of the EXR.
@@ -367,7 +400,9 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
     frame) and ``scale`` render a crop at ``scale`` x ``scale`` the pixels (a supersampled reference);
     ``settings`` overrides ``[render]``; ``stats``, if given, is filled with timings and tile
     statistics; ``shadow_cache``: where the shadow maps are reused from or saved to (a path or a cache
-    folder, see :func:`hairpass.shadow.build`).
+    folder, see :func:`hairpass.shadow.build`). ``windowed``: the layers only of the part of the frame
+    anything is drawn in (:func:`content_window`, with ``[render] crop``), the Image's ``offset`` and
+    ``size`` placing them (what :func:`write_frame` writes); default: the whole frame's.
     """
     t0 = time.perf_counter()
     settings = settings or scene.render
@@ -402,7 +437,10 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
     log.info("%s: %d hairs, %d tiles (%d redone), %d fragments, %.2f s (%s)",
              "still" if frame is None else f"frame {frame}", len(p.hairs),
              tstats.tiles, tstats.redone, tstats.fragments, t_hair - t0, renderer)
-    return exr.Image(layers, meta)
+    x, y, w, h = p.box
+    W, H = p.resolution
+    img = exr.Image(layers, meta, offset=(x, H - y - h), size=(W, H))
+    return img if windowed else img.whole()
 
 
 def _render_once(ctx, scene, frame, hairs, skin, *, window, scale, settings, shadow_cache, loader, next_P=None,
@@ -459,7 +497,7 @@ def _render_blurred(ctx, scene, frame, hairs, skin, *, window, scale, settings, 
             raise InputError(f"the hair of frames {frame} and {frame + s} differs in count ({len(hairs)}, "
                              f"{len(got[0])}): motion blur needs the same hairs on neighbouring frames",
                              scene.path or None)
-    one = replace(settings, motion_samples=1)
+    one = replace(settings, motion_samples=1, crop=False)   # the whole frame: each sample's window would differ
     parts = [hairs] if group is None else [hairs.take(group == g) for g in range(len(scene.hair_groups))]
     velocity = skin_velocity = None
     if passes.MOTION in settings.layers:   # the frame's velocity, carried with the moved hair and skin
@@ -506,17 +544,19 @@ def _render_blurred(ctx, scene, frame, hairs, skin, *, window, scale, settings, 
 def write_frame(scene, frame, path, ctx=None, *, writer=None, **kw):
     """Render ``frame`` and write it as one lossless multi-layer EXR (temporary name, then renamed).
 
-    ``writer``: a callable ``writer(path, layers, meta, compression=, half=, crop=)`` that writes it
-    instead of :func:`hairpass.exr.write` (the shot loop's write-behind process); returns what it
-    returns, else the Image.
+    ``writer``: a callable ``writer(path, layers, meta, compression=, half=, crop=, offset=, size=)``
+    that writes it instead of :func:`hairpass.exr.write` (the shot loop's write-behind process); returns
+    what it returns, else the Image (its layers those of the frame's window: ``render_frame``'s
+    ``windowed``).
     """
     settings = kw.get("settings") or scene.render
     kw["settings"] = settings
-    img = render_frame(scene, frame, ctx, **kw)
+    img = render_frame(scene, frame, ctx, windowed=True, **kw)
     half = half_channels(img.layers) if settings.half else False
     # the data window found here, where the layers are still views of the resolve's one array
     crop = exr.content_box(img.layers.values(), *img.shape) if settings.crop else False
+    place = dict(compression=settings.compression, half=half, crop=crop, offset=img.offset, size=img.size)
     if writer is not None:
-        return writer(path, img.layers, img.meta, compression=settings.compression, half=half, crop=crop)
-    exr.write(path, img.layers, img.meta, compression=settings.compression, half=half, crop=crop)
+        return writer(path, img.layers, img.meta, **place)
+    exr.write(path, img.layers, img.meta, **place)
     return img

@@ -255,15 +255,20 @@ class ResolvePass:
 
 
 def render_tiles(ctx, fbo, ribbons, lists: FragmentLists, resolve: ResolvePass, n_hairs: int, resolution,
-                 tiles, chunk: int) -> tuple[np.ndarray, TileStats]:
-    """Draw and resolve every tile (x, y, w, h: GL pixels, y up); (H, W, channels) float32 with row 0
-    at the top, and the statistics."""
+                 tiles, chunk: int, window=None) -> tuple[np.ndarray, TileStats]:
+    """Draw and resolve every tile (x, y, w, h: GL pixels, y up); (h, w, channels) float32 of ``window``
+    (x, y, w, h GL pixels; default the whole frame) with row 0 at the top, and the statistics. A tile's
+    pixels outside the window are dropped (the window holds every pixel the hair reaches: they are 0)."""
     W, H = resolution
+    wx, wy, ww, wh = window if window is not None else (0, 0, W, H)
     C = resolve.channels
-    out = np.zeros((H, W, C), np.float32)
-    # one tile-sized block for every tile narrower than the frame (a fresh 100 MB array a tile cost as
-    # much in page faults as its copy into the frame); split tiles are smaller, so it holds them too
-    scratch = np.empty(max((t[2] * t[3] for t in tiles if t[2] != W), default=0) * C, np.float32)
+    out = np.zeros((wh, ww, C), np.float32)
+
+    def straight(t):   # a band the window's full width, inside it: read straight into the frame
+        return t[0] == wx and t[2] == ww and wy <= t[1] and t[1] + t[3] <= wy + wh
+    # one tile-sized block for every other tile (a fresh 100 MB array a tile cost as much in page faults
+    # as its copy into the frame); split tiles are smaller, so it holds them too
+    scratch = np.empty(max((t[2] * t[3] for t in tiles if not straight(t)), default=0) * C, np.float32)
     stats = TileStats()
     todo = list(reversed(tiles))
     while todo:
@@ -285,12 +290,15 @@ def render_tiles(ctx, fbo, ribbons, lists: FragmentLists, resolve: ResolvePass, 
             stats.redone += 1
             todo.extend(reversed(parts))
             continue
-        rows = slice(H - y - h, H - y)
-        if w == W:   # a band the full width: read straight into the frame
-            resolve.run(tile, out[rows])
+        top = wy + wh   # GL row above the window's top row (the frame's row 0 is GL's H - 1)
+        if straight(tile):
+            resolve.run(tile, out[top - y - h:top - y])
         else:
             block = scratch[:h * w * C].reshape(h, w, C) if scratch.size >= h * w * C else None
-            out[rows, x:x + w] = resolve.run(tile, block)
+            block = resolve.run(tile, block)
+            x0, x1, y0, y1 = max(x, wx), min(x + w, wx + ww), max(y, wy), min(y + h, wy + wh)
+            if x0 < x1 and y0 < y1:
+                out[top - y1:top - y0, x0 - wx:x1 - wx] = block[y + h - y1:y + h - y0, x0 - x:x1 - x]
         stats.tiles += 1
         stats.fragments += n
         stats.max_fragments = max(stats.max_fragments, n)

@@ -51,7 +51,9 @@ class SkinInputs:
     and shadow maps it is shaded with; samples: per pixel of the layers, as asked (``[render]
     skin_samples``; clamped to the driver's most); footprint: the shadow lookups average over the
     pixel's footprint on the skin (``[render] shadow_footprint``); next_P: (V, 3) float32 the mesh's
-    vertices on the next frame, or None (the motion layer: the pass then also returns :data:`MOTION`).
+    vertices on the next frame, or None (the motion layer: the pass then also returns :data:`MOTION`);
+    window: (x, y, w, h) GL pixels (y up) of the frame the layers are read from (they are 0 outside it:
+    it holds :func:`screen_box`), default the whole frame. The holdout depth is always the whole frame's.
     """
 
     mesh: Mesh | None
@@ -61,6 +63,11 @@ class SkinInputs:
     samples: int
     footprint: bool = True
     next_P: np.ndarray | None = None
+    window: tuple[int, int, int, int] | None = None
+
+    @property
+    def box(self) -> tuple[int, int, int, int]:
+        return self.window if self.window is not None else (0, 0, *self.view.resolution)
 
     @property
     def lights(self):
@@ -95,6 +102,41 @@ def band_rows(W: int, H: int, samples: int, budget: int | None = None) -> int:
     return max(1, min(H, (MSAA_BUDGET if budget is None else budget) // per_row))
 
 
+SCREEN_PAD = 3   # pixels round the vertices' box: every pixel a sample of it can see, the outline's neighbours, a margin
+
+
+def screen_box(mesh: Mesh, view: View) -> tuple[int, int, int, int] | None:
+    """(x, y, w, h) GL pixels (y up, within the frame): a box holding every pixel the mesh's triangles
+    can cover — their vertices' projected box, :data:`SCREEN_PAD` pixels wider (a triangle lies in its
+    corners' box; the pad keeps the outline's neighbour lookups inside it). None where a vertex is at or
+    behind the eye's plane (its triangles can then reach any pixel); (0, 0, 0, 0) where the box misses
+    the frame."""
+    W, H = view.resolution
+    used = np.unique(mesh.triangles)
+    M = view.view_proj
+    P = mesh.P[used].astype(np.float64)
+    c = P @ M[:, :3].T + M[:, 3]
+    w = c[:, 3]
+    if not len(w) or not (w > 1e-9).all():
+        return None
+    x = (c[:, 0] / w * 0.5 + 0.5) * W
+    y = (c[:, 1] / w * 0.5 + 0.5) * H
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        return None
+    x0, y0 = max(0, int(np.floor(x.min())) - SCREEN_PAD), max(0, int(np.floor(y.min())) - SCREEN_PAD)
+    x1, y1 = min(W, int(np.ceil(x.max())) + SCREEN_PAD), min(H, int(np.ceil(y.max())) + SCREEN_PAD)
+    if x1 <= x0 or y1 <= y0:
+        return 0, 0, 0, 0
+    return x0, y0, x1 - x0, y1 - y0
+
+
+def _read(fbo, attachment: int, box, into: np.ndarray) -> np.ndarray:
+    """Attachment ``attachment`` of ``fbo`` within ``box`` (x, y, w, h GL pixels) read into ``into``
+    ((h, w, 4) float32, C-contiguous), GL orientation."""
+    fbo.read_into(into, viewport=box, components=4, attachment=attachment, dtype="f4")
+    return into
+
+
 def _vao(ctx, prog, vbo):
     """The corners' vertex array, skipping the attributes the linked program dropped."""
     fmt = " ".join(f"{n}f" if name in prog else f"{4 * n}x" for name, n in ATTRIBUTES)
@@ -108,6 +150,7 @@ def render_skin(ctx, inputs: SkinInputs) -> dict:
     ``inputs.next_P`` also :data:`MOTION` (H, W, 2), the pixels the skin seen moves by to the next frame
     (its outline's outer pixels: their covered neighbours' mean, as the shadow's)."""
     W, H = inputs.view.resolution
+    box = inputs.box
     mesh = inputs.mesh
     if mesh is None or len(mesh.triangles) == 0:
         fbo = ctx.framebuffer(depth_attachment=inputs.depth)
@@ -119,10 +162,10 @@ def render_skin(ctx, inputs: SkinInputs) -> dict:
     group = max(1, min(GROUP, len(lights)))
     vbo = ctx.buffer(corners(mesh).tobytes())
     objects = [vbo]
-    out = {"skin": np.zeros((H, W, 4), np.float32)}
+    out = {"skin": np.zeros((box[3], box[2], 4), np.float32)}
     for light in lights:
-        out[f"skin_{light.name}"] = np.zeros((H, W, 3), np.float32)
-        out[f"skin_shadow_{light.name}"] = np.zeros((H, W, 1), np.float32)
+        out[f"skin_{light.name}"] = np.zeros((box[3], box[2], 3), np.float32)
+        out[f"skin_shadow_{light.name}"] = np.zeros((box[3], box[2], 1), np.float32)
     ctx.enable(moderngl.DEPTH_TEST)
     ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
     try:
@@ -131,11 +174,12 @@ def render_skin(ctx, inputs: SkinInputs) -> dict:
         fbo = ctx.framebuffer(color_attachments=targets, depth_attachment=inputs.depth)
         objects += [fbo, *targets]
         cover_vao = _cover_vao(ctx, inputs, vbo, objects)
-        _draw(ctx, prog, vao, fbo, targets, lights, group, out, cover_vao)
+        _draw(ctx, prog, vao, fbo, box, lights, group, out, cover_vao)
         if inputs.next_P is not None:
-            out[MOTION] = render_motion(ctx, mesh, inputs.next_P, inputs.view, objects)
+            out[MOTION] = render_motion(ctx, mesh, inputs.next_P, inputs.view, objects, box)
         if samples > 1:
-            _outline(out, _coverage(ctx, inputs.view.resolution, cover_vao, samples, objects))
+            x, y, w, h = box
+            _outline(out, _coverage(ctx, inputs.view.resolution, cover_vao, samples, objects)[y:y + h, x:x + w])
     finally:
         gl.park(ctx)
         for obj in reversed(objects):
@@ -143,8 +187,8 @@ def render_skin(ctx, inputs: SkinInputs) -> dict:
     return out
 
 
-def render_motion(ctx, mesh: Mesh, next_P: np.ndarray, view: View, objects: list) -> np.ndarray:
-    """(H, W, 2) float32, GL orientation: the pixels the nearest skin at each pixel's centre moves by
+def render_motion(ctx, mesh: Mesh, next_P: np.ndarray, view: View, objects: list, box=None) -> np.ndarray:
+    """(h, w, 2) float32 within ``box`` (x, y, w, h GL pixels; default the frame), GL orientation: the pixels the nearest skin at each pixel's centre moves by
     from ``mesh`` to ``next_P`` (its vertices on the next frame), 0 where no skin is; measured as the
     hair's motion is (``glsl/render_skin_motion.*.glsl``). Its own depth buffer: the nearest surface,
     as the skin pass shows. The GL objects go into ``objects``."""
@@ -166,7 +210,8 @@ def render_motion(ctx, mesh: Mesh, next_P: np.ndarray, view: View, objects: list
     fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
     ctx.depth_func = "<"
     vao.render(moderngl.TRIANGLES)
-    return np.frombuffer(target.read(), np.float32).reshape(H, W, 4)[..., :2].copy()
+    box = box if box is not None else (0, 0, W, H)
+    return _read(fbo, 0, box, np.empty((box[3], box[2], 4), np.float32))[..., :2].copy()
 
 
 def _program(ctx, inputs: SkinInputs, vbo, group: int, objects: list):
@@ -265,19 +310,20 @@ def _covered_neighbours(centre: np.ndarray, at, r: int):
     return ny, nx, w, w.sum(axis=1, keepdims=True)
 
 
-def _draw(ctx, prog, vao, fbo, targets, lights, group: int, out: dict, depth_vao) -> None:
-    """The one-sample pass of every light group into ``fbo`` (``targets``: attachment 0 ``skin``, then
-    a light each), read into the layers ``out``. The depth goes first, alone (``depth_vao``: the mesh
+def _draw(ctx, prog, vao, fbo, box, lights, group: int, out: dict, depth_vao) -> None:
+    """The one-sample pass of every light group into ``fbo`` (attachment 0 ``skin``, then a light
+    each), read within ``box`` (x, y, w, h GL pixels) into the layers ``out``. The depth goes first, alone (``depth_vao``: the mesh
     with the coverage shader): then each pixel is shaded once, by the surface it shows, not by every
     surface the mesh stacks there."""
-    W, H = targets[0].size
-    light_rgba = np.empty((H, W, 4), np.float32) if lights else None   # one block for every light's read
+    W, H = fbo.size
+    n = len(fbo.color_attachments)
+    light_rgba = np.empty((box[3], box[2], 4), np.float32) if lights else None   # one block for every light's read
     fbo.use()
     fbo.viewport = (0, 0, W, H)
     fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-    fbo.color_mask = ((False,) * 4,) * len(targets)
+    fbo.color_mask = ((False,) * 4,) * n
     depth_vao.render(moderngl.TRIANGLES)
-    fbo.color_mask = ((True,) * 4,) * len(targets)
+    fbo.color_mask = ((True,) * 4,) * n
     fbo.depth_mask = False
     ctx.depth_func = "<="
     try:
@@ -288,10 +334,9 @@ def _draw(ctx, prog, vao, fbo, targets, lights, group: int, out: dict, depth_vao
                 fbo.clear(0.0, 0.0, 0.0, 0.0)   # the colours only: the depth is not written now
             vao.render(moderngl.TRIANGLES)
             if first == 0:
-                targets[0].read_into(out["skin"])   # straight into the layer: no bytes object, no copy
+                _read(fbo, 0, box, out["skin"])   # straight into the layer: no bytes object, no copy
             for g, light in enumerate(lights[first:first + group]):
-                targets[1 + g].read_into(light_rgba)
-                a = light_rgba
+                a = _read(fbo, 1 + g, box, light_rgba)
                 out[f"skin_{light.name}"][:] = a[..., :3]
                 out[f"skin_shadow_{light.name}"][:] = a[..., 3:4]
     finally:

@@ -57,7 +57,8 @@ def available() -> bool:
 class WriteBehind:
     """A writer process for EXR frames; use as a context manager (``close`` waits for every write).
 
-    ``submit(path, layers, meta, compression=, half=, crop=, key=)`` copies the layers into shared memory
+    ``submit(path, layers, meta, compression=, half=, crop=, offset=, size=, key=)`` (as
+    :func:`hairpass.exr.write`'s) copies the layers into shared memory
     and returns at once (waiting first for the previous write if it still holds the block);
     ``poll()`` returns the :class:`WriteOutcome` of the writes finished since; ``drain()`` waits for
     all of them.
@@ -75,28 +76,29 @@ class WriteBehind:
 
     # -- the render side -------------------------------------------------------------------------
     def submit(self, path, layers: dict, meta: dict | None = None, *, compression: str = "zip", half=False,
-               crop=True, key=None):
+               crop=True, offset=(0, 0), size=None, key=None):
         self._wait_free()
         plan, need = _plan(layers)
         self._ensure(need)
         spec = []
         for name, how in plan:
             if how[0] == "view":     # a view of a float32 array sent whole: the writer makes the same view
-                _, root, root_off, offset, shape, strides = how
+                _, root, root_off, at, shape, strides = how
                 if root is not None:
                     np.copyto(np.ndarray(root.shape, np.float32, buffer=self._buf, offset=root_off), root)
-                spec.append((name, "view", offset, shape, strides))
+                spec.append((name, "view", at, shape, strides))
             else:                    # anything else: one plane per channel
-                _, a, offset = how
+                _, a, at = how
                 h, w, c = a.shape
-                dst = np.ndarray((c, h, w), np.float32, buffer=self._buf, offset=offset)
+                dst = np.ndarray((c, h, w), np.float32, buffer=self._buf, offset=at)
                 for i in range(c):
                     np.copyto(dst[i], a[..., i], casting="same_kind")
-                spec.append((name, "planes", offset, (c, h, w), None))
+                spec.append((name, "planes", at, (c, h, w), None))
         half = half if isinstance(half, bool) else sorted(half)
         try:
             crop = crop if isinstance(crop, bool) else tuple(int(v) for v in crop)
-            self._conn.send(("write", key, str(path), spec, dict(meta or {}), compression, half, crop))
+            place = (tuple(int(v) for v in offset), None if size is None else tuple(int(v) for v in size))
+            self._conn.send(("write", key, str(path), spec, dict(meta or {}), compression, half, crop, place))
         except (OSError, EOFError):
             self._died([key])
             return key
@@ -281,14 +283,14 @@ def serve(conn):
             buf = mmap.mmap(fd, msg[1])
             os.close(fd)
             continue
-        _, key, path, spec, meta, compression, half, crop = msg
+        _, key, path, spec, meta, compression, half, crop, (offset, size) = msg
         t0 = time.perf_counter()
         try:
             layers = {name: np.ndarray(shape, np.float32, buffer=buf, offset=off, strides=strides) if how == "view"
                       else np.moveaxis(np.ndarray(shape, np.float32, buffer=buf, offset=off), 0, -1)
                       for name, how, off, shape, strides in spec}
             halves = exr.write(path, layers, meta, compression=compression, half=half if isinstance(half, bool)
-                               else set(half), crop=crop)
+                               else set(half), crop=crop, offset=offset, size=size)
             del layers
             reply = ("done", key, time.perf_counter() - t0, halves)
         except Exception as e:   # OSError above all: the frame failed, the writer goes on
