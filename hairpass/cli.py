@@ -7,6 +7,7 @@ the project's own imports wait. Errors become one line on stderr and a non-zero 
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib
 import logging
 import os
@@ -78,6 +79,22 @@ def main(argv: list[str] | None = None) -> int:
                         format="hairpass: %(message)s", stream=sys.stderr)
     limits.apply_arguments(args)
     return run_guarded(lambda: importlib.import_module(args._module).run(args), args)
+
+
+def entry() -> None:
+    """The installed command: :func:`main`, then out without tearing the interpreter down, as clang's
+    ``-disable-free`` does: the exit handlers run and the streams and logs are flushed, but the frame's
+    arrays, the GL context and every module are left to the system to take back (0.1-0.2 s of a 3 s
+    render). Every file is already whole by then: written to a temporary name and renamed."""
+    code = main()
+    try:
+        atexit._run_exitfuncs()
+        logging.shutdown()
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BaseException:   # a closed pipe on flush: say so by the exit code, as the interpreter would
+        code = code or 120
+    os._exit(code)
 
 
 def run_guarded(fn, args=None) -> int:

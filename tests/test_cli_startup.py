@@ -78,3 +78,29 @@ def test_the_command_keeps_openblas_to_one_thread_unless_told():
     r = subprocess.run([sys.executable, "-c", BLAS_PROBE], capture_output=True, text=True,
                        env={**env, "OPENBLAS_NUM_THREADS": "2"})
     assert r.returncode == 0 and r.stdout.strip() == "2", r.stderr
+
+
+def test_the_installed_command_leaves_without_teardown_but_with_everything_said_and_written(tmp_path):
+    """``hairpass`` (cli.entry) ends with os._exit after main: the frame is complete on disk, the log's
+    last line and the exit codes are there, and the exit handlers still ran."""
+    from pathlib import Path
+
+    from hairpass import shots
+    from hairpass.scene import load
+
+    exe = Path(sys.executable).with_name("hairpass")
+    scene = make_shot(tmp_path / "in", frames=(1,), still=True)
+    r = subprocess.run([str(exe), "-v", "render", str(scene), "-o", str(tmp_path / "a.exr"), "--no-cache"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "phases:" in r.stderr.splitlines()[-1]        # the last log line, flushed
+    assert shots.check_complete(tmp_path / "a.exr", load(scene)) == ""
+    r = subprocess.run([str(exe), "render", str(tmp_path / "none.toml"), "-o", str(tmp_path / "b.exr")],
+                       capture_output=True, text=True)
+    assert r.returncode == 1 and r.stderr.startswith("hairpass: error:") and not (tmp_path / "b.exr").exists()
+    mark = tmp_path / "atexit.txt"
+    code = (f"import atexit, sys; atexit.register(lambda: open({str(mark)!r}, 'w').write('ran')); "
+            f"sys.argv = ['hairpass', 'render', {str(tmp_path / 'none.toml')!r}, '-o', 'c.exr']; "
+            "from hairpass.cli import entry; entry()")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 1 and "none.toml" in r.stderr and mark.read_text() == "ran"
