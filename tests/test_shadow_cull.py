@@ -164,3 +164,31 @@ def test_first_guess_counts_only_what_is_seen(gl, geometry, light):
     count = m.stats["fragments"]
     assert 0.8 * count < guess < 1.4 * count
     assert deep.estimate_fragments(hairs, frame) > 1.5 * count
+
+
+@pytest.mark.parametrize("light", ["distant", "spot"])
+def test_the_cull_in_chunks_and_the_guess_from_a_sample(gl, geometry, light, monkeypatch):
+    """A large groom's hairs are bounded a chunk at a time — the same hairs kept as all at once (each
+    hair's answer is its own; the whole pyramid answers as the levels a chunk needs) — and its first
+    guess is made from evenly spaced hairs: within a few % of the guess from all of them."""
+    from hairpass.shadow import cull
+
+    hairs, skin = geometry
+    s = sc.from_dict({"light": [{**LIGHTS[light], "shadow": "deep", "shadow_resolution": 160}]})
+    frame, d, margin, keep, rows = host_cull(gl, s, hairs, skin)
+    full_guess = cull.estimate_fragments(rows, frame, d, margin)
+    inst = raster_rows(gl, hairs, skin)
+    monkeypatch.setattr(cull, "CHUNK", 256)
+    monkeypatch.setattr(cull, "SAMPLE", 400)
+    np.testing.assert_array_equal(cull.kept(inst, frame, d, margin), keep)
+    assert len(rows) > 3 * 400 and abs(cull.estimate_fragments(rows, frame, d, margin) / full_guess - 1) < 0.05
+
+
+def raster_rows(gl, hairs, skin):
+    from hairpass.shadow import raster
+
+    geom = raster.Geometry(gl, hairs, skin)
+    try:
+        return geom.hair_inst.copy()
+    finally:
+        geom.release()

@@ -196,8 +196,11 @@ def test_cache_reuses_maps_for_the_same_key(gl, built, tmp_path, monkeypatch):
     assert not np.array_equal(other.lights[0].pool, first.lights[0].pool)
 
 
-def test_pool_grows_and_bands_never_truncate(gl, built, monkeypatch):
+@pytest.mark.parametrize("with_skin", [True, False])
+def test_pool_grows_and_bands_never_truncate(gl, built, monkeypatch, with_skin):
+    """Grown, split into bands (culled behind the skin or not): the same map, node for node."""
     s, hairs, skin, maps = built
+    skin = skin if with_skin else None
     light = s.lights[0]
     deep.forget_counts()
     ref = shadow.build_light(gl, light, hairs, skin)

@@ -72,15 +72,49 @@ def _max4(a):
     return np.maximum(np.maximum(a[:, 0], a[:, 1]), np.maximum(a[:, 2], a[:, 3]))
 
 
+CHUNK = 1 << 17   # hairs :func:`kept` bounds at once: its float64 temporaries stay small enough to reuse
+
+
 def kept(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarray, margin: float) -> np.ndarray:
     """Which hairs can add a fragment the deep pass's depth test keeps -> (H,) bool.
 
     inst: (H, 16) float32, the ribbon program's instance rows (4 control points, widths, opacities);
     skin_depth: (res, res) the skin's linear light depth, >= 1e29 where there is none;
-    margin: the cull's margin in world depth units (``CULL_MARGIN`` of the range)."""
+    margin: the cull's margin in world depth units (``CULL_MARGIN`` of the range).
+    Done :data:`CHUNK` hairs at a time (3M hairs at once made 1.5 GB of fresh float64 temporaries,
+    each page zeroed by the system); each hair's answer is its own."""
     H = len(inst)
     if H == 0:
         return np.zeros(0, bool)
+    if H > CHUNK:
+        levels = pyramid(skin_depth)
+        return np.concatenate([_kept(inst[i:i + CHUNK], frame, levels, margin) for i in range(0, H, CHUNK)])
+    return _kept(inst, frame, None, margin, skin_depth)
+
+
+def _kept(inst: np.ndarray, frame: LightFrame, levels, margin: float, skin_depth=None) -> np.ndarray:
+    """:func:`kept` of one chunk; ``levels``: the skin's whole max pyramid, or None to build the levels
+    this chunk needs from ``skin_depth``."""
+    res = frame.resolution
+    finite, inside, lo_x, hi_x, lo_y, hi_y, zlo = _rects(inst, frame)
+    keep = ~finite   # anything we cannot bound is drawn
+    if inside.any():
+        x0 = np.clip(np.floor(lo_x[inside]), 0, res - 1).astype(np.int32)
+        x1 = np.clip(np.floor(hi_x[inside]), 0, res - 1).astype(np.int32)
+        y0 = np.clip(np.floor(lo_y[inside]), 0, res - 1).astype(np.int32)
+        y1 = np.clip(np.floor(hi_y[inside]), 0, res - 1).astype(np.int32)
+        if levels is None:   # the levels the rectangles need, no more
+            need = int(np.ceil(np.log2(max(int(np.maximum(x1 - x0, y1 - y0).max()), 1) + 1))) + 1
+            levels = pyramid(skin_depth, need)
+        skin_max = rect_max(levels, x0, y0, x1, y1)
+        keep[inside] = ~(zlo[inside] > skin_max.astype(np.float64) + 2.0 * margin)
+    return keep
+
+
+def _rects(inst: np.ndarray, frame: LightFrame):
+    """Each hair's bound in the map: (finite, inside, lo_x, hi_x, lo_y, hi_y, zlo) — whether it can be
+    bounded (every control point in front of a spot light, the numbers finite), whether its rectangle
+    meets the map, the rectangle in texels (unfloored), its least depth (see the module's docstring)."""
     res = frame.resolution
     # the 4 control points' (xc, yc, depth, w) at once: (H, 12) @ a block-diagonal (12, 16)
     B = np.zeros((12, 16), np.float64)
@@ -104,18 +138,10 @@ def kept(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarray, margin: fl
         lo_y, hi_y = (_min4(y) + 1) * half_res - extent, (_max4(y) + 1) * half_res + extent
         finite = front & np.isfinite(lo_x + hi_x + lo_y + hi_y)
         inside = finite & (hi_x >= 0) & (lo_x < res) & (hi_y >= 0) & (lo_y < res)
-    keep = ~finite   # anything we cannot bound is drawn
-    if inside.any():
-        x0 = np.clip(np.floor(lo_x[inside]), 0, res - 1).astype(np.int32)
-        x1 = np.clip(np.floor(hi_x[inside]), 0, res - 1).astype(np.int32)
-        y0 = np.clip(np.floor(lo_y[inside]), 0, res - 1).astype(np.int32)
-        y1 = np.clip(np.floor(hi_y[inside]), 0, res - 1).astype(np.int32)
-        # the levels the rectangles need, no more
-        need = int(np.ceil(np.log2(max(int(np.maximum(x1 - x0, y1 - y0).max()), 1) + 1))) + 1
-        skin_max = rect_max(pyramid(skin_depth, need), x0, y0, x1, y1)
-        keep[inside] = ~(zlo[inside] > skin_max.astype(np.float64) + 2.0 * margin)
-    return keep
+    return finite, inside, lo_x, hi_x, lo_y, hi_y, zlo
 
+
+SAMPLE = 1 << 18   # hairs :func:`estimate_fragments` looks at, at most
 
 # the curve's points at t = 0, 1/3, 2/3, 1 from its 4 control points (Bernstein weights)
 _THIRDS = np.array([[27, 0, 0, 0], [8, 12, 6, 1], [1, 6, 12, 8], [0, 0, 0, 27]], np.float64) / 27.0
@@ -126,9 +152,14 @@ def estimate_fragments(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarr
     depth test, to size the first build's arrays (a wrong guess costs a pass, never a wrong map): per
     hair, (projected length + 1) x (width + 1) in texels, times the fraction of its points at t = 0,
     1/3, 2/3, 1 not behind the skin. (On the benchmark's fur: 23.7 M for 22.8 M, distant; 21.7 M for
-    21.0 M, spot.)"""
+    21.0 M, spot.) Past :data:`SAMPLE` hairs, evenly spaced ones stand for all (3M hairs: 1.3 -> 0.1 s;
+    the hairs are in their triangles' order, so every part of the groom is in the sample)."""
     if len(inst) == 0:
         return 0
+    step = -(-len(inst) // SAMPLE)
+    if step > 1:
+        sample = inst[::step]
+        return int(round(estimate_fragments(sample, frame, skin_depth, margin) * len(inst) / len(sample)))
     res = frame.resolution
     Q = np.matmul(_THIRDS, np.asarray(inst[:, :12], np.float64).reshape(-1, 4, 3))   # (not einsum: 3x slower)
     x, y, z = (a.reshape(-1, 4) for a in frame.project(Q.reshape(-1, 3)))
