@@ -218,9 +218,13 @@ class Hairs:
 
     @staticmethod
     def concat(parts: list["Hairs"]) -> "Hairs":
+        """The hairs of ``parts`` one after the other (None parts skipped); one part is returned as it is,
+        not copied (nothing here writes into a Hairs' arrays)."""
         parts = [p for p in parts if p is not None]
         if not parts:
             return Hairs.empty()
+        if len(parts) == 1:
+            return parts[0]
         return Hairs(**{f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(Hairs)})
 
     @staticmethod

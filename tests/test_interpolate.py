@@ -116,6 +116,24 @@ def test_deterministic_and_block_independent(sphere):
     assert not np.array_equal(a.P[: min(len(a), len(other))], other.P[: min(len(a), len(other))])
 
 
+@pytest.mark.parametrize("modes", [{}, {"lod_fraction": 0.4}, {"guard": False}])
+def test_many_blocks_fill_one_set_of_arrays_as_their_concatenation(sphere, modes):
+    """``interpolate`` puts many blocks straight into arrays sized for the whole groom: the hairs, their
+    dtypes and their order are the blocks' one after the other (a level of detail keeping fewer, and
+    the guard hairs last, included)."""
+    guard = Hairs.from_arrays(np.arange(24, dtype=np.float32).reshape(2, 4, 3), width=[0.01, 0.002])
+    ch = dataclasses.replace(sphere, guard=guard)
+    o = InterpolateOptions(block=37, **modes)
+    parts = list(iter_interpolate(ch, o))
+    assert len(parts) > 3
+    a, b = interpolate(ch, o), Hairs.concat(parts)
+    assert len(a) == sum(len(p) for p in parts)
+    for f in dataclasses.fields(Hairs):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        assert x.dtype == y.dtype and np.array_equal(x, y), f.name
+    a.validate()
+
+
 @pytest.mark.parametrize("modes", [{}, {"smooth_roots": "pn"}, {"smooth_roots": "phong"}, {"clump": 0.6},
                                    {"lod_fraction": 0.5}])
 def test_jit_kernel_equals_numpy_reference(sphere, modes):
