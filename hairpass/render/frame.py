@@ -210,24 +210,25 @@ def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, s
                  scene.path or None)
     capacity = oit.pool_for(capacity, estimate.total)
     # only where the hair can be: the rest of the frame's hair channels stay 0 unresolved
-    tiles = oit.plan_tiles_estimated(W, H, max_pixels, capacity, estimate, settings.tile,
-                                     region=oit.hair_region(bounds, W, H))
-    window = content_window(view, bounds, skin) if settings.crop else None
+    region = oit.hair_region(bounds, W, H)
+    tiles = oit.plan_tiles_estimated(W, H, max_pixels, capacity, estimate, settings.tile, region=region)
+    window = None
+    if settings.crop:
+        window = content_window(view, region if oit.in_frame(bounds, W, H).any() else None, skin)
     return FramePlan(scene, frame, settings, hairs, skin, view, settings.layers, n_ch, capacity, tuple(tiles),
                      bounds, estimate, load_s, group, layout, next_P, skin_next, window)
 
 
-def content_window(view: View, bounds: np.ndarray, skin: Mesh | None) -> tuple[int, int, int, int]:
+def content_window(view: View, region, skin: Mesh | None) -> tuple[int, int, int, int]:
     """(x, y, w, h) GL pixels (y up): the part of the frame anything is drawn in — the union of the
-    hair's region (:func:`oit.hair_region`, the pixels its ribbons can reach) and the skin's
+    hair's ``region`` (:func:`oit.hair_region`, the pixels its ribbons can reach; None where no hair is
+    in the frame) and the skin's
     :func:`~hairpass.render.skin.screen_box`. Every layer is 0 outside it (the EXR's convention outside
     its data window), so the layers, their reads from GL and their copies are this size, not the
     frame's: Spot at 1080p fills a third of it. The whole frame where the skin reaches behind the eye;
     one pixel at the origin where nothing is in view."""
     W, H = view.resolution
-    boxes = []
-    if oit.in_frame(bounds, W, H).any():
-        boxes.append(oit.hair_region(bounds, W, H))
+    boxes = [region] if region is not None else []
     if skin is not None and len(skin.triangles):
         b = screen_box(skin, view)
         if b is None:

@@ -102,7 +102,7 @@ def band_rows(W: int, H: int, samples: int, budget: int | None = None) -> int:
     return max(1, min(H, (MSAA_BUDGET if budget is None else budget) // per_row))
 
 
-SCREEN_PAD = 3   # pixels round the vertices' box: every pixel a sample of it can see, the outline's neighbours, a margin
+SCREEN_PAD = 3   # pixels round the vertices' box: what a sample can see, the outline's neighbours, a margin
 
 
 def screen_box(mesh: Mesh, view: View) -> tuple[int, int, int, int] | None:
@@ -145,10 +145,11 @@ def _vao(ctx, prog, vbo):
 
 
 def render_skin(ctx, inputs: SkinInputs) -> dict:
-    """Render the skin; fill ``inputs.depth`` (the holdout) and return its layers, GL orientation:
-    ``skin`` (H, W, 4), ``skin_<light>`` (H, W, 3), ``skin_shadow_<light>`` (H, W, 1); with
-    ``inputs.next_P`` also :data:`MOTION` (H, W, 2), the pixels the skin seen moves by to the next frame
-    (its outline's outer pixels: their covered neighbours' mean, as the shadow's)."""
+    """Render the skin; fill ``inputs.depth`` (the holdout, the whole frame) and return its layers
+    within ``inputs.box`` (h, w its size), GL orientation: ``skin`` (h, w, 4), ``skin_<light>``
+    (h, w, 3), ``skin_shadow_<light>`` (h, w, 1); with ``inputs.next_P`` also :data:`MOTION` (h, w, 2),
+    the pixels the skin seen moves by to the next frame (its outline's outer pixels: their covered
+    neighbours' mean, as the shadow's)."""
     W, H = inputs.view.resolution
     box = inputs.box
     mesh = inputs.mesh
@@ -188,8 +189,9 @@ def render_skin(ctx, inputs: SkinInputs) -> dict:
 
 
 def render_motion(ctx, mesh: Mesh, next_P: np.ndarray, view: View, objects: list, box=None) -> np.ndarray:
-    """(h, w, 2) float32 within ``box`` (x, y, w, h GL pixels; default the frame), GL orientation: the pixels the nearest skin at each pixel's centre moves by
-    from ``mesh`` to ``next_P`` (its vertices on the next frame), 0 where no skin is; measured as the
+    """(h, w, 2) float32 within ``box`` (x, y, w, h GL pixels; default the frame), GL orientation: the
+    pixels the nearest skin at each pixel's centre moves by from ``mesh`` to ``next_P`` (its vertices
+    on the next frame), 0 where no skin is; measured as the
     hair's motion is (``glsl/render_skin_motion.*.glsl``). Its own depth buffer: the nearest surface,
     as the skin pass shows. The GL objects go into ``objects``."""
     if next_P.shape != mesh.P.shape:
@@ -312,12 +314,12 @@ def _covered_neighbours(centre: np.ndarray, at, r: int):
 
 def _draw(ctx, prog, vao, fbo, box, lights, group: int, out: dict, depth_vao) -> None:
     """The one-sample pass of every light group into ``fbo`` (attachment 0 ``skin``, then a light
-    each), read within ``box`` (x, y, w, h GL pixels) into the layers ``out``. The depth goes first, alone (``depth_vao``: the mesh
-    with the coverage shader): then each pixel is shaded once, by the surface it shows, not by every
-    surface the mesh stacks there."""
+    each), read within ``box`` (x, y, w, h GL pixels) into the layers ``out``. The depth goes first,
+    alone (``depth_vao``: the mesh with the coverage shader): then each pixel is shaded once, by the
+    surface it shows, not by every surface the mesh stacks there."""
     W, H = fbo.size
     n = len(fbo.color_attachments)
-    light_rgba = np.empty((box[3], box[2], 4), np.float32) if lights else None   # one block for every light's read
+    light_rgba = np.empty((box[3], box[2], 4), np.float32) if lights else None   # one block for each light's read
     fbo.use()
     fbo.viewport = (0, 0, W, H)
     fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
