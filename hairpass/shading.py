@@ -43,7 +43,7 @@ def _dot(a, b):
 
 
 def _normalize(a):
-    return (a / np.linalg.norm(a, axis=-1, keepdims=True)).astype(F)
+    return (a / np.linalg.norm(a, axis=-1, keepdims=True)).astype(F, copy=False)
 
 
 def _u32(x):
@@ -59,7 +59,7 @@ def hash_u32(x):
 
 def hash01(h):
     """``hp_hash01``: the top 24 bits of a hash as a float in [0, 1)."""
-    return ((_u32(h) >> np.uint32(8)).astype(F) * F(1.0 / 16777216.0)).astype(F)
+    return ((_u32(h) >> np.uint32(8)).astype(F, copy=False) * F(1.0 / 16777216.0)).astype(F, copy=False)
 
 
 def cell_value(cx, cy, seed):
@@ -72,16 +72,16 @@ def value_noise(p, seed):
     """``hp_value_noise``: 2-D value noise at ``p`` (..., 2), quintic fade, in [0, 1]."""
     p = np.asarray(p, F)
     i = np.floor(p)
-    f = (p - i).astype(F)
+    f = (p - i).astype(F, copy=False)
     c = i.astype(np.int32)
-    u = (f * f * f * (f * (f * F(6) - F(15)) + F(10))).astype(F)
+    u = (f * f * f * (f * (f * F(6) - F(15)) + F(10))).astype(F, copy=False)
     x, y = c[..., 0], c[..., 1]
     a, b = cell_value(x, y, seed), cell_value(x + 1, y, seed)
     d, e = cell_value(x, y + 1, seed), cell_value(x + 1, y + 1, seed)
     ux, uy = u[..., 0], u[..., 1]
     lo = a + (b - a) * ux
     hi = d + (e - d) * ux
-    return (lo + (hi - lo) * uy).astype(F)
+    return (lo + (hi - lo) * uy).astype(F, copy=False)
 
 
 # hair_colour.glsl
@@ -92,17 +92,17 @@ def colour_noise(uv, freq, seed):
     seed = int(seed)
     lo = value_noise(uv * F(freq[0]), (2 * seed) & 0xFFFFFFFF)
     hi = value_noise(uv * F(freq[1]), (2 * seed + 1) & 0xFFFFFFFF)
-    return lo.astype(F), hi.astype(F)
+    return lo.astype(F, copy=False), hi.astype(F, copy=False)
 
 
 def hair_variation(r, amount):
     """``hp_hair_variation``: 1 + amount (2r − 1)."""
-    return (1 + F(amount) * (2 * np.asarray(r, F) - 1)).astype(F)
+    return (1 + F(amount) * (2 * np.asarray(r, F) - 1)).astype(F, copy=False)
 
 
 def _mix(a, b, t):
     """GLSL's mix: a + (b − a) t, float32."""
-    return (a + (b - a) * t).astype(F)
+    return (a + (b - a) * t).astype(F, copy=False)
 
 
 def hair_colour_at(root_colour, tip_colour, v, uv, r, freq, weight, seed, variation):
@@ -114,7 +114,7 @@ def hair_colour_at(root_colour, tip_colour, v, uv, r, freq, weight, seed, variat
     c = _mix(root, tip, v)
     c = _mix(c, _mix(root, tip, lo[..., None]), F(weight[0]))
     c = _mix(c, _mix(root, tip, hi[..., None]), F(weight[1]))
-    return (c * hair_variation(r, variation)[..., None]).astype(F)
+    return (c * hair_variation(r, variation)[..., None]).astype(F, copy=False)
 
 
 # kajiya_kay.glsl
@@ -128,18 +128,18 @@ def kk_cone_cosine(T, L, E):
     """``hp_kk_cone_cosine``: sin(T,L) sin(T,E) − (T·L)(T·E) = cos(θi + θr)."""
     tl = np.clip(_dot(T, L), -1, 1)
     te = np.clip(_dot(T, E), -1, 1)
-    return (np.sqrt(1 - tl * tl) * np.sqrt(1 - te * te) - tl * te).astype(F)
+    return (np.sqrt(1 - tl * tl) * np.sqrt(1 - te * te) - tl * te).astype(F, copy=False)
 
 
 def kk_specular(T, L, E, p):
     """``hp_kk_specular``: max(0, cos(θi + θr))^p."""
-    return np.power(np.maximum(kk_cone_cosine(T, L, E), 0), np.asarray(p, F)).astype(F)
+    return np.power(np.maximum(kk_cone_cosine(T, L, E), 0), np.asarray(p, F)).astype(F, copy=False)
 
 
 def kk_diffuse(T, L):
     """``hp_kk_diffuse``: sin(T, L)."""
     tl = np.clip(_dot(T, L), -1, 1)
-    return np.sqrt(1 - tl * tl).astype(F)
+    return np.sqrt(1 - tl * tl).astype(F, copy=False)
 
 
 # blended_normal.glsl
@@ -154,12 +154,12 @@ def asin01(x):
     p = np.full(x.shape, _ASIN[0], F)
     for c in _ASIN[1:]:
         p = p * x + c
-    return (F(1.57079632679) - np.sqrt(F(1) - x) * p).astype(F)
+    return (F(1.57079632679) - np.sqrt(F(1) - x) * p).astype(F, copy=False)
 
 
 def stand_weight(T, S):
     """``hp_stand_weight``: the hair's angle above the skin over π/2 (0 flat, 1 standing)."""
-    return (asin01(np.clip(np.abs(_dot(T, S)), 0, 1)) * F(2 / np.pi)).astype(F)
+    return (asin01(np.clip(np.abs(_dot(T, S)), 0, 1)) * F(2 / np.pi)).astype(F, copy=False)
 
 
 def cylinder_normal(T, L, S):
@@ -186,7 +186,7 @@ def blended_normal(T, S, L):
 
 def blended_diffuse(T, S, L):
     """``hp_blended_diffuse``: max(0, N_blend · L)."""
-    return np.maximum(_dot(blended_normal(T, S, L), L), 0).astype(F)
+    return np.maximum(_dot(blended_normal(T, S, L), L), 0).astype(F, copy=False)
 
 
 # lights.glsl
@@ -198,7 +198,7 @@ def light_dir(light, P):
         d = np.asarray(light.position, F) - P
         n = np.linalg.norm(d, axis=-1, keepdims=True)
         axis = _normalize(np.asarray(light.direction, F))
-        return np.where(n > 0, d / np.where(n > 0, n, 1), -axis).astype(F)
+        return np.where(n > 0, d / np.where(n > 0, n, 1), -axis).astype(F, copy=False)
     return np.broadcast_to(-_normalize(np.asarray(light.direction, F)), P.shape).astype(F)
 
 
@@ -210,15 +210,15 @@ def light_cone_factor(light, L):
     c = -_dot(L, _normalize(np.asarray(light.direction, F)))
     k0, k1 = light.cones()
     if k1 - k0 <= 1e-7:
-        return (c >= k0).astype(F)
+        return (c >= k0).astype(F, copy=False)
     t = np.clip((c - k0) / (k1 - k0), 0, 1)
-    return (t * t * (3 - 2 * t)).astype(F)
+    return (t * t * (3 - 2 * t)).astype(F, copy=False)
 
 
 def light_radiance(light, P, L):
     """``hp_light_radiance``: colour × intensity × cone factor, (..., 3)."""
     lc = np.asarray(light.colour, F) * F(light.intensity)
-    return (lc * light_cone_factor(light, L)[..., None]).astype(F)
+    return (lc * light_cone_factor(light, L)[..., None]).astype(F, copy=False)
 
 
 # hair_shading.glsl
@@ -256,7 +256,7 @@ def hair_colour(s: HairSample, shading=None, maps: dict | None = None):
     c = hair_colour_at(s.root_colour, s.tip_colour, s.v, s.uv, s.rand,
                        (sh.noise_low_frequency, sh.noise_high_frequency),
                        (sh.noise_low_weight, sh.noise_high_weight), sh.noise_seed, sh.random_colour)
-    return (c * _map_or(maps, "colour_map", s.uv, (1, 1, 1))[..., :3]).astype(F)
+    return (c * _map_or(maps, "colour_map", s.uv, (1, 1, 1))[..., :3]).astype(F, copy=False)
 
 
 @dataclass(frozen=True)
@@ -291,7 +291,8 @@ def ribbon_normal(s: HairSample):
     """``hp_ribbon_normal``: the part of E ⊥ T (the camera-facing ribbon's normal)."""
     n = s.E - _dot(s.E, s.T)[..., None] * s.T
     ln = np.linalg.norm(n, axis=-1, keepdims=True)
-    return np.where(ln > 1e-6, n / np.where(ln > 1e-6, ln, 1), cylinder_normal(s.T, s.S, s.S)).astype(F)
+    return np.where(ln > 1e-6, n / np.where(ln > 1e-6, ln, 1),
+                    cylinder_normal(s.T, s.S, s.S)).astype(F, copy=False)
 
 
 def shift_offset(s: HairSample, shading=None, maps: dict | None = None):
@@ -299,7 +300,7 @@ def shift_offset(s: HairSample, shading=None, maps: dict | None = None):
     sh = shading or Shading()
     r2 = hash01(hash_u32((np.asarray(s.rand, F) * F(16777216.0)).astype(np.uint32)))
     m = _map_or(maps, "shift_map", s.uv, (0.5,))[..., 0]
-    return (F(sh.random_shift) * (2 * r2 - 1) + F(sh.shift_map_scale) * (m - F(0.5))).astype(F)
+    return (F(sh.random_shift) * (2 * r2 - 1) + F(sh.shift_map_scale) * (m - F(0.5))).astype(F, copy=False)
 
 
 def shade_hair(s: HairSample, light, shading=None, maps: dict | None = None, colour=None,
@@ -326,7 +327,7 @@ def shade_hair(s: HairSample, light, shading=None, maps: dict | None = None, col
     spec = (F(sh.ks) * kk_specular(T1, L, s.E, sh.primary_exponent))[..., None] \
         + (F(sh.secondary_ks) * kk_specular(T2, L, s.E, sh.secondary_exponent))[..., None] \
         * np.asarray(sh.secondary_tint, F) * colour
-    return diffuse.astype(F), (Lc * (ksm[..., None] * spec)).astype(F)
+    return diffuse.astype(F, copy=False), (Lc * (ksm[..., None] * spec)).astype(F, copy=False)
 
 
 # skin_shading.glsl
@@ -342,9 +343,9 @@ def skin_albedo(uv, skin: Skin | None = None, maps: dict | None = None):
 def skin_diffuse(P, N, light):
     """``hp_skin_diffuse``: Lc × max(0, N·L), no albedo."""
     L = light_dir(light, P)
-    return (light_radiance(light, P, L) * np.maximum(_dot(N, L), 0)[..., None]).astype(F)
+    return (light_radiance(light, P, L) * np.maximum(_dot(N, L), 0)[..., None]).astype(F, copy=False)
 
 
 def shade_skin(P, N, uv, light, skin: Skin | None = None, maps: dict | None = None):
     """``hp_shade_skin``: albedo × Lc × max(0, N·L)."""
-    return (skin_albedo(uv, skin, maps) * skin_diffuse(P, N, light)).astype(F)
+    return (skin_albedo(uv, skin, maps) * skin_diffuse(P, N, light)).astype(F, copy=False)
