@@ -105,12 +105,13 @@ def _mix(a, b, t):
     return (a + (b - a) * t).astype(F, copy=False)
 
 
-def hair_colour_at(root_colour, tip_colour, v, uv, r, freq, weight, seed, variation):
+def hair_colour_at(root_colour, tip_colour, v, uv, r, freq, weight, seed, variation, noise=None):
     """``hp_hair_colour_at``: the root→tip blend mixed with each frequency's noise colour (the palette at
-    the noise value) at its weight, × the per-hair variation."""
+    the noise value) at its weight, × the per-hair variation. ``noise``: :func:`colour_noise` at ``uv``
+    if already known (the root's and the tip's share it)."""
     root, tip = np.asarray(root_colour, F), np.asarray(tip_colour, F)
     v = np.clip(np.asarray(v, F), 0, 1)[..., None]
-    lo, hi = colour_noise(uv, freq, seed)
+    lo, hi = colour_noise(uv, freq, seed) if noise is None else noise
     c = _mix(root, tip, v)
     c = _mix(c, _mix(root, tip, lo[..., None]), F(weight[0]))
     c = _mix(c, _mix(root, tip, hi[..., None]), F(weight[1]))
@@ -249,14 +250,24 @@ def _map_or(maps, name, uv, none):
     return np.broadcast_to(np.asarray(none, F), np.shape(uv)[:-1] + (len(none),))
 
 
-def hair_colour(s: HairSample, shading=None, maps: dict | None = None):
+def hair_colour(s: HairSample, shading=None, maps: dict | None = None, at_uv=None):
     """``hp_hair_colour``: (n, 3) the colour pass. ``maps``: name → (H, W, C) picture, as
-    :func:`hairpass.render.uniforms.load_maps` gives (absent: no map)."""
+    :func:`hairpass.render.uniforms.load_maps` gives (absent: no map). ``at_uv``: what depends on
+    ``s.uv`` alone, :func:`colour_at_uv`'s, if already known (a hair's root and tip share it)."""
     sh = shading or Shading()
+    noise, cmap = at_uv if at_uv is not None else colour_at_uv(s.uv, sh, maps)
     c = hair_colour_at(s.root_colour, s.tip_colour, s.v, s.uv, s.rand,
                        (sh.noise_low_frequency, sh.noise_high_frequency),
-                       (sh.noise_low_weight, sh.noise_high_weight), sh.noise_seed, sh.random_colour)
-    return (c * _map_or(maps, "colour_map", s.uv, (1, 1, 1))[..., :3]).astype(F, copy=False)
+                       (sh.noise_low_weight, sh.noise_high_weight), sh.noise_seed, sh.random_colour, noise)
+    return (c * cmap).astype(F, copy=False)
+
+
+def colour_at_uv(uv, shading=None, maps: dict | None = None):
+    """The parts of :func:`hair_colour` that depend on the surface uv alone: the (low, high) colour
+    noise and the colour map's RGB there."""
+    sh = shading or Shading()
+    return (colour_noise(uv, (sh.noise_low_frequency, sh.noise_high_frequency), sh.noise_seed),
+            _map_or(maps, "colour_map", uv, (1, 1, 1))[..., :3])
 
 
 @dataclass(frozen=True)
@@ -282,7 +293,9 @@ def per_hair(colour, uv, rand, shading=None, maps: dict | None = None) -> PerHai
     at = lambda v: HairSample(z, z, z, z, np.full(n, v, F), np.asarray(uv, F), np.asarray(rand, F),
                               np.asarray(colour[:, 0], F), np.asarray(colour[:, 1], F))
     root = at(0.0)
-    return PerHair(hair_colour(root, sh, maps), hair_colour(at(1.0), sh, maps), shift_offset(root, sh, maps),
+    shared = colour_at_uv(root.uv, sh, maps)   # the root's and the tip's: the same uv
+    return PerHair(hair_colour(root, sh, maps, shared), hair_colour(at(1.0), sh, maps, shared),
+                   shift_offset(root, sh, maps),
                    _map_or(maps, "diffuse_map", root.uv, (1,))[..., 0].astype(F),
                    _map_or(maps, "ks_map", root.uv, (1,))[..., 0].astype(F))
 

@@ -393,6 +393,25 @@ def test_hair_shading_matches_numpy_with_maps_and_two_lights(gl, tmp_path):
     assert out[:, 2, :3].max() > 0.1          # the samples did hit highlights
 
 
+def test_per_hair_shares_the_uv_work_of_root_and_tip_and_changes_no_bit(tmp_path):
+    """The host's per-hair colours compute the noise and the colour map once for a hair's root and tip
+    (the same uv): each is, bit for bit, ``hair_colour`` of that end computed alone."""
+    rng = np.random.default_rng(RNG_SEED + 11)
+    _write_png(tmp_path / "colour.png", rng.integers(0, 256, (8, 16, 3), dtype=np.uint8))
+    sh = Shading.from_table({"colour_map": "colour.png", "noise_seed": 5, "noise_low_weight": 0.4,
+                             "noise_high_weight": 0.3, "random_colour": 0.2}, base=tmp_path)
+    images = uniforms.load_maps(sh)
+    n = 5000
+    colour = rng.uniform(0, 1, (n, 2, 3)).astype(np.float32)
+    uv, rand = rng.uniform(0, 1, (n, 2)).astype(np.float32), rng.uniform(0, 1, n).astype(np.float32)
+    ph = shading.per_hair(colour, uv, rand, sh, images)
+    z = np.zeros((n, 3), np.float32)
+    for v, got in ((0.0, ph.root_colour), (1.0, ph.tip_colour)):
+        alone = shading.hair_colour(shading.HairSample(z, z, z, z, np.full(n, v, np.float32), uv, rand,
+                                                       colour[:, 0], colour[:, 1]), sh, images)
+        assert np.array_equal(got, alone)
+
+
 def test_primary_toward_root_secondary_toward_tip_in_the_full_shader(gl):
     """Through hp_shade_hair with the default shifts: primary peak < mirror angle < secondary peak."""
     T = np.array([0.0, 1.0, 0.0], np.float32)
