@@ -75,9 +75,13 @@ def value_noise(p, seed):
     f = (p - i).astype(F, copy=False)
     c = i.astype(np.int32)
     u = (f * f * f * (f * (f * F(6) - F(15)) + F(10))).astype(F, copy=False)
-    x, y = c[..., 0], c[..., 1]
-    a, b = cell_value(x, y, seed), cell_value(x + 1, y, seed)
-    d, e = cell_value(x, y + 1, seed), cell_value(x + 1, y + 1, seed)
+    x, y = c[..., 0].astype(np.uint32), c[..., 1].astype(np.uint32)
+    # cell_value of the 4 corners, each row's inner hash made once (the two corners of a row share it)
+    hs = hash_u32(seed)
+    row0, row1 = hash_u32(y ^ hs), hash_u32((y + np.uint32(1)) ^ hs)
+    x1 = x + np.uint32(1)
+    a, b = hash01(hash_u32(x ^ row0)), hash01(hash_u32(x1 ^ row0))
+    d, e = hash01(hash_u32(x ^ row1)), hash01(hash_u32(x1 ^ row1))
     ux, uy = u[..., 0], u[..., 1]
     lo = a + (b - a) * ux
     hi = d + (e - d) * ux

@@ -498,3 +498,20 @@ def test_on_a_curved_sheet_the_primary_band_sits_tipward_the_secondary_rootward(
     band = {s: a[np.argmax(shading.kk_specular(shading.shift_tangent(T, N, np.float32(s)), L, E, 200.0))]
             for s in (0.0, 0.1, -0.15)}
     assert band[0.1] < band[0.0] < band[-0.15]       # primary nearer the tips, secondary nearer the roots
+
+
+def test_value_noise_is_the_blend_of_its_four_cells_bit_for_bit():
+    """The noise shares each row's inner hash between its two corners: the same bits as blending
+    ``cell_value`` of the four cells round each point (seeds past 2^31 and negative cells included)."""
+    rng = np.random.default_rng(RNG_SEED + 12)
+    p = rng.uniform(-300.0, 300.0, (20000, 2)).astype(np.float32)
+    for seed in (0, 7, 2 ** 31 + 5, 2 ** 32 - 1):
+        i = np.floor(p)
+        f = (p - i).astype(np.float32)
+        c = i.astype(np.int32)
+        u = (f * f * f * (f * (f * np.float32(6) - np.float32(15)) + np.float32(10))).astype(np.float32)
+        x, y = c[:, 0], c[:, 1]
+        a, b = shading.cell_value(x, y, seed), shading.cell_value(x + 1, y, seed)
+        d, e = shading.cell_value(x, y + 1, seed), shading.cell_value(x + 1, y + 1, seed)
+        lo, hi = a + (b - a) * u[:, 0], d + (e - d) * u[:, 0]
+        assert np.array_equal(shading.value_noise(p, seed), (lo + (hi - lo) * u[:, 1]).astype(np.float32))
