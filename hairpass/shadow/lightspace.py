@@ -88,17 +88,17 @@ def fit(light, points: np.ndarray, pad: float = 0.0, helpers=WORLD_UP) -> LightF
     f = np.asarray(light.direction, np.float64)
     f = f / np.linalg.norm(f)
     s, u = _basis(f, helpers)
-    P = np.asarray(points, np.float64).reshape(-1, 3)
+    P = np.asarray(points).reshape(-1, 3)
     if len(P) == 0:
         P = np.zeros((1, 3))
     if light.type == "distant":
-        a, b, d = P @ s, P @ u, P @ f
-        cs, cu = 0.5 * (a.max() + a.min()), 0.5 * (b.max() + b.min())
-        half = 0.5 * max(a.max() - a.min(), b.max() - b.min()) + pad
+        (a0, b0, d0), (a1, b1, d1) = _extremes(P, lambda Q: (Q @ s, Q @ u, Q @ f))
+        cs, cu = 0.5 * (a1 + a0), 0.5 * (b1 + b0)
+        half = 0.5 * max(a1 - a0, b1 - b0) + pad
         half = max(half, 1e-6)
         # keep BORDER_TEXELS texels free on each side: half * (1 - 2 B / res) = fitted half
         half = half / (1.0 - 2.0 * BORDER_TEXELS / res)
-        zmin, zmax = d.min() - pad, d.max() + pad
+        zmin, zmax = d0 - pad, d1 + pad
         span = max(zmax - zmin, 1e-6)
         zmin, zmax = zmin - 0.01 * span - 1e-6, zmax + 0.01 * span + 1e-6
         M = np.zeros((4, 4))
@@ -110,24 +110,43 @@ def fit(light, points: np.ndarray, pad: float = 0.0, helpers=WORLD_UP) -> LightF
     return _fit_spot(light, f, s, u, P, pad, res)
 
 
+CHUNK = 1 << 18   # points the fit projects at once (3M hairs' 12M points at once: 0.9 GB of float64)
+
+
+def _extremes(P: np.ndarray, project) -> tuple[tuple, tuple]:
+    """((min, ...), (max, ...)) of each array ``project(Q)`` gives, over float64 chunks Q of ``P``'s
+    rows (each value as the whole array's projection gives it: a row's products are its own)."""
+    lo = hi = None
+    for i in range(0, len(P), CHUNK):
+        vals = project(np.asarray(P[i:i + CHUNK], np.float64))
+        if lo is None:
+            lo, hi = [v.min() for v in vals], [v.max() for v in vals]
+        else:
+            lo = [min(a, v.min()) for a, v in zip(lo, vals)]
+            hi = [max(a, v.max()) for a, v in zip(hi, vals)]
+    return tuple(lo), tuple(hi)
+
+
 def _fit_spot(light, f, s, u, P, pad: float, res: int) -> LightFrame:
     """:func:`fit` for a spot: a perspective frame from the light's position along ``f``."""
     pos = np.asarray(light.position, np.float64)
-    rel = P - pos
-    d = rel @ f
-    front = d > 1e-6
     outer = np.radians(0.5 * light.cone_angle + light.penumbra)
     if not 0 < outer < np.radians(89.0):
         raise InputError(f"[[light]] {light.name}: cone_angle/2 + penumbra = {np.degrees(outer):.1f} "
                          "degrees: must be below 89 for a perspective shadow map")
     t_cone = np.tan(outer)
-    if front.any():
-        dd = d[front]
-        # the widest the points reach, as a tangent (pad widens the near ones most)
-        tx = np.abs(rel[front] @ s) + pad
-        ty = np.abs(rel[front] @ u) + pad
-        t_fit = float(max((tx / dd).max(), (ty / dd).max()))
-        zmin, zmax = float(dd.min() - pad), float(dd.max() + pad)
+
+    def reach(Q):   # the points in front: their depth, and the widest they reach as a tangent (pad
+        rel = Q - pos   # widens the near ones most); those behind give +inf / -inf, never an extreme
+        d = rel @ f
+        front = d > 1e-6
+        dd = np.where(front, d, 1.0)
+        t = np.maximum(np.abs(rel @ s) + pad, np.abs(rel @ u) + pad) / dd
+        return np.where(front, d, np.inf), np.where(front, d, -np.inf), np.where(front, t, -np.inf)
+    (dmin, _, _), (_, dmax, tmax) = _extremes(P, reach)
+    if np.isfinite(dmin):
+        t_fit = float(tmax)
+        zmin, zmax = float(dmin - pad), float(dmax + pad)
     else:
         t_fit, zmin, zmax = t_cone, 0.01, 1.0
     t = min(t_cone, t_fit) / (1.0 - 2.0 * BORDER_TEXELS / res)
