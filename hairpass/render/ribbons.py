@@ -150,24 +150,37 @@ def footprint(hairs: Hairs, view, min_width: float, chunk: int = 262144) -> tupl
         x, y, z = P[..., 0], P[..., 1], P[..., 2]           # (n, 4) each: elementwise is fastest here
         row = lambda r: x * M[r, 0] + y * M[r, 1] + z * M[r, 2] + M[r, 3]
         w = row(3)
-        ok = np.all(w > 1e-6, axis=1)
-        w = np.where(w > 1e-6, w, np.float32(1.0))
+        front = w > 1e-6
+        ok = front[:, 0] & front[:, 1] & front[:, 2] & front[:, 3]
+        w = np.where(front, w, np.float32(1.0))
         inv = 1.0 / w
         sx = (row(0) * inv + 1.0) * half[0]                 # pixels
         sy = (row(1) * inv + 1.0) * half[1]
         width = hairs.width[lo:lo + chunk]
-        pad = np.maximum(width.max(axis=1)[:, None] * (view.focal_px * inv), min_width) * 0.5 + 1.0
+        widest = np.maximum(width[:, 0], width[:, 1])[:, None]
+        pad = np.maximum(widest * (view.focal_px * inv), min_width) * 0.5 + 1.0
         b = bounds[lo:lo + chunk]
-        b[:, 0] = (sx - pad).min(axis=1)
-        b[:, 1] = (sy - pad).min(axis=1)
-        b[:, 2] = (sx + pad).max(axis=1)
-        b[:, 3] = (sy + pad).max(axis=1)
+        # the 4 points' extremes and the 3 sides' sum written out: numpy's reductions along a row of 4 cost
+        # 10x an elementwise op (3M hairs: 0.75 s); min and max are exact, the sum in numpy's order
+        b[:, 0] = _min4(sx - pad)
+        b[:, 1] = _min4(sy - pad)
+        b[:, 2] = _max4(sx + pad)
+        b[:, 3] = _max4(sy + pad)
         b[~ok] = (1.0, 1.0, -1.0, -1.0)
-        length = np.hypot(np.diff(sx, axis=1), np.diff(sy, axis=1)).sum(axis=1)
+        side = np.hypot(sx[:, 1:] - sx[:, :-1], sy[:, 1:] - sy[:, :-1])
+        length = (side[:, 0] + side[:, 1]) + side[:, 2]
         drawn = 0.5 * (np.maximum(width[:, 0] * view.focal_px * inv[:, 0], min_width)
                        + np.maximum(width[:, 1] * view.focal_px * inv[:, 3], min_width))
         frags[lo:lo + chunk] = np.where(ok, (length + 2 * MEAN_REACH) * (drawn + 2 * MEAN_REACH), 0.0)
     return bounds, frags
+
+
+def _min4(a):
+    return np.minimum(np.minimum(a[:, 0], a[:, 1]), np.minimum(a[:, 2], a[:, 3]))
+
+
+def _max4(a):
+    return np.maximum(np.maximum(a[:, 0], a[:, 1]), np.maximum(a[:, 2], a[:, 3]))
 
 
 def screen_bounds(hairs: Hairs, view, min_width: float, chunk: int = 262144) -> np.ndarray:
