@@ -30,16 +30,17 @@ TEXELS_NEXT = 4       # the motion texture: the next frame's control points
 
 
 def pack(hairs: Hairs, shading=None, maps: dict | None = None, group: np.ndarray | None = None,
-         looks=None) -> np.ndarray:
+         looks=None, out: np.ndarray | None = None) -> np.ndarray:
     """(H, 8, 4) float32 texels of ``glsl/render_hair.glsl``'s record. The colours are the hair's
     shaded ones at its root and tip, and the shift offset and the maps' factors are its own
     (:func:`hairpass.shading.per_hair` with the scene's ``shading`` and the maps' pictures ``maps``): the
     resolve blends and reads them per fragment instead of computing the noise and the map lookups there.
 
     With named groups, ``group`` (H,) is each hair's group (P3.w) and ``looks`` each group's
-    (shading, maps): every group's hairs are shaded on the host with its own."""
+    (shading, maps): every group's hairs are shaded on the host with its own. ``out``: an (N >= H, 8, 4)
+    float32 block to pack into (its first H rows, every value written), else a new array."""
     H = len(hairs)
-    t = np.zeros((H, TEXELS_PER_HAIR, 4), np.float32)
+    t = np.empty((H, TEXELS_PER_HAIR, 4), np.float32) if out is None else out[:H]
     t[:, 0:4, 0:3] = hairs.P
     t[:, 0, 3] = hairs.surface_uv[:, 0]
     t[:, 1, 3] = hairs.surface_uv[:, 1]
@@ -47,6 +48,7 @@ def pack(hairs: Hairs, shading=None, maps: dict | None = None, group: np.ndarray
     t[:, 4, 0:2] = hairs.width
     t[:, 4, 2:4] = hairs.opacity
     if group is None:
+        t[:, 3, 3] = 0.0
         _shade(t, hairs, shading, maps)
     else:
         t[:, 3, 3] = group
@@ -90,13 +92,18 @@ class HairTexture:
         self.texture = ctx.texture((self.per_row * TEXELS_PER_HAIR, rows), 4, dtype="f4")
         self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         step = max(1, chunk // self.per_row) * self.per_row
+        # one block for every chunk (a fresh 34 MB array a chunk was paged in anew each time)
+        block = np.empty((min(step, self.count), TEXELS_PER_HAIR, 4), np.float32)
         for lo in range(0, self.count, step):
             part = pack(hairs.take(slice(lo, lo + step)), shading, maps,
-                        None if group is None else group[lo:lo + step], looks)
+                        None if group is None else group[lo:lo + step], looks, out=block)
             n_rows = math.ceil(len(part) / self.per_row)
-            if len(part) < n_rows * self.per_row:
-                part = np.concatenate([part, np.zeros((n_rows * self.per_row - len(part), TEXELS_PER_HAIR, 4),
-                                                      np.float32)])
+            if len(part) < n_rows * self.per_row:   # the last row's rest: zeros
+                if len(block) < n_rows * self.per_row:
+                    block = np.concatenate([block, np.empty((n_rows * self.per_row - len(block), TEXELS_PER_HAIR, 4),
+                                                            np.float32)])
+                block[len(part):n_rows * self.per_row] = 0.0
+                part = block[:n_rows * self.per_row]
             self.texture.write(part, viewport=(0, lo // self.per_row, self.per_row * TEXELS_PER_HAIR, n_rows))
 
     def use(self, unit: int):
