@@ -99,9 +99,9 @@ class HairTexture:
                         None if group is None else group[lo:lo + step], looks, out=block)
             n_rows = math.ceil(len(part) / self.per_row)
             if len(part) < n_rows * self.per_row:   # the last row's rest: zeros
-                if len(block) < n_rows * self.per_row:
-                    block = np.concatenate([block, np.empty((n_rows * self.per_row - len(block), TEXELS_PER_HAIR, 4),
-                                                            np.float32)])
+                short = n_rows * self.per_row - len(block)
+                if short > 0:
+                    block = np.concatenate([block, np.empty((short, TEXELS_PER_HAIR, 4), np.float32)])
                 block[len(part):n_rows * self.per_row] = 0.0
                 part = block[:n_rows * self.per_row]
             self.texture.write(part, viewport=(0, lo // self.per_row, self.per_row * TEXELS_PER_HAIR, n_rows))
