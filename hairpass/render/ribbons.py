@@ -92,19 +92,15 @@ class HairTexture:
         self.texture = ctx.texture((self.per_row * TEXELS_PER_HAIR, rows), 4, dtype="f4")
         self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         step = max(1, chunk // self.per_row) * self.per_row
-        # one block for every chunk (a fresh 34 MB array a chunk was paged in anew each time)
-        block = np.empty((min(step, self.count), TEXELS_PER_HAIR, 4), np.float32)
+        # one block for every chunk, whole rows (a fresh 34 MB array a chunk was paged in anew each time)
+        block = np.empty((min(step, rows * self.per_row), TEXELS_PER_HAIR, 4), np.float32)
         for lo in range(0, self.count, step):
             part = pack(hairs.take(slice(lo, lo + step)), shading, maps,
                         None if group is None else group[lo:lo + step], looks, out=block)
             n_rows = math.ceil(len(part) / self.per_row)
-            if len(part) < n_rows * self.per_row:   # the last row's rest: zeros
-                short = n_rows * self.per_row - len(block)
-                if short > 0:
-                    block = np.concatenate([block, np.empty((short, TEXELS_PER_HAIR, 4), np.float32)])
-                block[len(part):n_rows * self.per_row] = 0.0
-                part = block[:n_rows * self.per_row]
-            self.texture.write(part, viewport=(0, lo // self.per_row, self.per_row * TEXELS_PER_HAIR, n_rows))
+            block[len(part):n_rows * self.per_row] = 0.0   # the last row's rest
+            self.texture.write(block[:n_rows * self.per_row],
+                               viewport=(0, lo // self.per_row, self.per_row * TEXELS_PER_HAIR, n_rows))
 
     def use(self, unit: int):
         self.texture.use(location=unit)

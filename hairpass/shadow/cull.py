@@ -83,38 +83,14 @@ def kept(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarray, margin: fl
     margin: the cull's margin in world depth units (``CULL_MARGIN`` of the range).
     Done :data:`CHUNK` hairs at a time (3M hairs at once made 1.5 GB of fresh float64 temporaries,
     each page zeroed by the system); each hair's answer is its own."""
-    H = len(inst)
-    if H == 0:
+    if len(inst) == 0:
         return np.zeros(0, bool)
-    if H > CHUNK:
-        levels = pyramid(skin_depth)
-        return np.concatenate([_kept(inst[i:i + CHUNK], frame, levels, margin) for i in range(0, H, CHUNK)])
-    return _kept(inst, frame, None, margin, skin_depth)
+    levels = pyramid(skin_depth)
+    return np.concatenate([_kept(inst[i:i + CHUNK], frame, levels, margin) for i in range(0, len(inst), CHUNK)])
 
 
-def _kept(inst: np.ndarray, frame: LightFrame, levels, margin: float, skin_depth=None) -> np.ndarray:
-    """:func:`kept` of one chunk; ``levels``: the skin's whole max pyramid, or None to build the levels
-    this chunk needs from ``skin_depth``."""
-    res = frame.resolution
-    finite, inside, lo_x, hi_x, lo_y, hi_y, zlo = _rects(inst, frame)
-    keep = ~finite   # anything we cannot bound is drawn
-    if inside.any():
-        x0 = np.clip(np.floor(lo_x[inside]), 0, res - 1).astype(np.int32)
-        x1 = np.clip(np.floor(hi_x[inside]), 0, res - 1).astype(np.int32)
-        y0 = np.clip(np.floor(lo_y[inside]), 0, res - 1).astype(np.int32)
-        y1 = np.clip(np.floor(hi_y[inside]), 0, res - 1).astype(np.int32)
-        if levels is None:   # the levels the rectangles need, no more
-            need = int(np.ceil(np.log2(max(int(np.maximum(x1 - x0, y1 - y0).max()), 1) + 1))) + 1
-            levels = pyramid(skin_depth, need)
-        skin_max = rect_max(levels, x0, y0, x1, y1)
-        keep[inside] = ~(zlo[inside] > skin_max.astype(np.float64) + 2.0 * margin)
-    return keep
-
-
-def _rects(inst: np.ndarray, frame: LightFrame):
-    """Each hair's bound in the map: (finite, inside, lo_x, hi_x, lo_y, hi_y, zlo) — whether it can be
-    bounded (every control point in front of a spot light, the numbers finite), whether its rectangle
-    meets the map, the rectangle in texels (unfloored), its least depth (see the module's docstring)."""
+def _kept(inst: np.ndarray, frame: LightFrame, levels: list[np.ndarray], margin: float) -> np.ndarray:
+    """:func:`kept` of one chunk; ``levels``: the skin's max pyramid."""
     res = frame.resolution
     # the 4 control points' (xc, yc, depth, w) at once: (H, 12) @ a block-diagonal (12, 16)
     B = np.zeros((12, 16), np.float64)
@@ -138,7 +114,15 @@ def _rects(inst: np.ndarray, frame: LightFrame):
         lo_y, hi_y = (_min4(y) + 1) * half_res - extent, (_max4(y) + 1) * half_res + extent
         finite = front & np.isfinite(lo_x + hi_x + lo_y + hi_y)
         inside = finite & (hi_x >= 0) & (lo_x < res) & (hi_y >= 0) & (lo_y < res)
-    return finite, inside, lo_x, hi_x, lo_y, hi_y, zlo
+    keep = ~finite   # anything we cannot bound is drawn
+    if inside.any():
+        x0 = np.clip(np.floor(lo_x[inside]), 0, res - 1).astype(np.int32)
+        x1 = np.clip(np.floor(hi_x[inside]), 0, res - 1).astype(np.int32)
+        y0 = np.clip(np.floor(lo_y[inside]), 0, res - 1).astype(np.int32)
+        y1 = np.clip(np.floor(hi_y[inside]), 0, res - 1).astype(np.int32)
+        skin_max = rect_max(levels, x0, y0, x1, y1)
+        keep[inside] = ~(zlo[inside] > skin_max.astype(np.float64) + 2.0 * margin)
+    return keep
 
 
 SAMPLE = 1 << 18   # hairs :func:`estimate_fragments` looks at, at most
