@@ -58,6 +58,7 @@ layout(std430, binding = 3) writeonly buffer HpOut { float hp_out[]; };
 layout(std430, binding = 4) readonly buffer HpMasks { uint hp_masks[]; };
 
 uniform ivec4 hp_tile;    // x0, y0, width, height
+uniform uint hp_row_step; // the rows of groups taken in the order r * step mod rows (oit.row_step)
 uniform float hp_min_transmittance;   // stop once less than this much light gets through ([render])
 uniform float hp_pixel_angle;         // 1 / focal_px: a pixel's size at distance 1 (the shadow lookup's footprint)
 
@@ -146,7 +147,11 @@ bool hp_window(vec3 P, out vec2 px) {
 #define HP_T_OTHER(i) if ((mask & (1u << uint(i))) == 0u) t##i *= keep;
 
 void main() {
-    ivec2 q = ivec2(gl_GlobalInvocationID.xy);
+    // the tile's rows of groups visited out of order: llvmpipe hands each thread one contiguous run of
+    // the groups (rows), and hair is rarely spread evenly over a tile's height, so a run of rows in
+    // dispatch order is a spread of rows over the tile (every pixel's result is its own: the same)
+    uint row = (gl_WorkGroupID.y * hp_row_step) % gl_NumWorkGroups.y;
+    ivec2 q = ivec2(gl_GlobalInvocationID.x, row * gl_WorkGroupSize.y + gl_LocalInvocationID.y);
     if (q.x >= hp_tile.z || q.y >= hp_tile.w) return;
     uint pix = uint(q.y * hp_tile.z + q.x);
     uint head = hp_heads[pix];

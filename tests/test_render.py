@@ -173,6 +173,30 @@ def test_only_the_hairs_region_is_resolved_and_the_picture_is_the_same(gl, monke
         assert np.array_equal(part.layers[name], whole.layers[name]), name
 
 
+def test_resolve_row_order_is_a_spread_permutation_and_changes_no_pixel(gl, monkeypatch):
+    """The resolve visits a tile's rows of pixel groups in the order r * step mod rows (oit.row_step):
+    every row once, any half of the dispatch spread over the tile's height (llvmpipe gives each thread
+    one contiguous run of groups), and the picture the same, bit for bit, as in row order."""
+    from hairpass.render import oit
+
+    for rows in (1, 2, 3, 8, 45, 64, 135, 1000):
+        step = oit.row_step(rows)
+        order = [(r * step) % rows for r in range(rows)]
+        assert sorted(order) == list(range(rows)), rows
+        if rows >= 8:
+            for half in (order[:rows // 2], order[rows // 2:]):   # two threads' runs
+                low = sum(1 for r in half if r < rows / 2) / len(half)
+                assert 0.3 <= low <= 0.7, (rows, low)
+    sc = make_scene(lights=2)
+    hairs = random_hairs(400)
+    spread = render_frame(sc, ctx=gl, hairs=hairs)
+    monkeypatch.setattr(oit, "row_step", lambda rows: 1)
+    in_order = render_frame(sc, ctx=gl, hairs=hairs)
+    assert alpha(spread).max() > 0.5
+    for name in spread.layers:
+        assert np.array_equal(spread.layers[name], in_order.layers[name]), name
+
+
 def test_hair_region_bounds():
     from hairpass.render.oit import hair_region
 

@@ -11,6 +11,7 @@ pixel's list into the channels of :mod:`hairpass.render.passes`.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -211,6 +212,17 @@ class FragmentLists:
             b.release()
 
 
+def row_step(rows: int) -> int:
+    """The step the resolve takes through a tile's ``rows`` rows of pixel groups: the one coprime to
+    ``rows`` nearest above rows / golden ratio, so r * step mod rows visits every row once and any run of
+    consecutive r lands spread over the tile (llvmpipe gives each of its threads one such run; on a
+    tile whose lower half holds most of the hair, in order, one thread did twice the other's work)."""
+    step = max(1, round(rows * 0.6180339887))
+    while math.gcd(step, rows) != 1:
+        step += 1
+    return step
+
+
 class ResolvePass:
     """The compute shader that turns a tile's lists into its output channels."""
 
@@ -241,8 +253,10 @@ class ResolvePass:
         C-contiguous array of that shape) if given."""
         x, y, w, h = tile
         set_uniform(self.program, "hp_tile", (x, y, w, h))
+        rows = (h + 7) // 8
+        set_uniform(self.program, "hp_row_step", row_step(rows))
         self.out.bind_to_storage_buffer(3)
-        self.program.run((w + 7) // 8, (h + 7) // 8, 1)
+        self.program.run((w + 7) // 8, rows, 1)
         self.ctx.memory_barrier()
         if into is None:
             into = np.empty((h, w, self.channels), np.float32)
