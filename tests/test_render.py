@@ -53,10 +53,14 @@ def alpha(img):
     return img.layers[""][..., 3]
 
 
+RASTERISERS = ("compute", "gl")   # [render] rasteriser: the compute pass (default) and the GPU's rasteriser
+
+
+@pytest.mark.parametrize("rasteriser", RASTERISERS)
 @pytest.mark.parametrize("angle,width", [(0.0, 0.03), (27.0, 0.03), (45.0, 0.01), (71.0, 0.004)])
-def test_sum_alpha_is_projected_area(gl, angle, width):
+def test_sum_alpha_is_projected_area(gl, angle, width, rasteriser):
     # 0.004 world units is 0.18 px here: drawn 1 px wide, opacity lowered by the same factor
-    sc = make_scene()
+    sc = make_scene(render={"rasteriser": rasteriser})
     d = np.array([np.cos(np.radians(angle)), np.sin(np.radians(angle)), 0.0])
     P = straight(-0.6 * d + [0.03, 0.01, 0], 0.6 * d + [0.03, 0.01, 0])
     img = render_frame(sc, ctx=gl, hairs=Hairs.from_arrays(P, width=[width, width]))
@@ -65,15 +69,17 @@ def test_sum_alpha_is_projected_area(gl, angle, width):
     assert alpha(img).max() <= 1.0
 
 
-def test_sum_alpha_of_a_curved_tapered_hair(gl):
-    sc = make_scene()
+@pytest.mark.parametrize("rasteriser", RASTERISERS)
+def test_sum_alpha_of_a_curved_tapered_hair(gl, rasteriser):
+    sc = make_scene(render={"rasteriser": rasteriser})
     P = np.array([[[-0.5, -0.2, 0.1], [-0.2, 0.1, 0.0], [0.2, 0.0, -0.1], [0.5, 0.3, 0.0]]], np.float32)
     img = render_frame(sc, ctx=gl, hairs=Hairs.from_arrays(P, width=[0.03, 0.005]))
     assert alpha(img).sum() == pytest.approx(projected_area(sc, P[0], 0.03, 0.005), rel=0.02)
 
 
-def test_hair_moving_a_tenth_of_a_pixel_keeps_its_coverage(gl):
-    sc = make_scene()
+@pytest.mark.parametrize("rasteriser", RASTERISERS)
+def test_hair_moving_a_tenth_of_a_pixel_keeps_its_coverage(gl, rasteriser):
+    sc = make_scene(render={"rasteriser": rasteriser})
     px = 1.0 / make_view(sc.camera).focal_px * 4.0        # one pixel at the hair's distance, world units
     base = straight([-0.5, -0.1, 0.0], [0.45, 0.12, 0.0])
     sums = []
@@ -96,6 +102,25 @@ def random_hairs(n, seed=3, opacity=0.6):
     colour = rng.uniform(0.1, 0.9, (n, 2, 3))
     return Hairs.from_arrays(P, width=rng.uniform(0.004, 0.02, (n, 2)), colour=colour,
                              opacity=[opacity, opacity * 0.5], rand=rng.uniform(0, 1, n))
+
+
+def test_the_compute_rasteriser_and_the_gpus_agree(gl):
+    """[render] rasteriser: the compute pass that walks each ribbon's pixels and llvmpipe's own
+    rasteriser (the geometry shader's strips) fill the same ribbons — the same pixels and, to the
+    rasteriser's rounding, the same values: every layer's total within 0.5 %, few pixels apart."""
+    hairs = random_hairs(400)
+    out = {}
+    for r in RASTERISERS:
+        st = {}
+        out[r] = render_frame(make_scene(lights=2, render={"rasteriser": r}), ctx=gl, hairs=hairs, stats=st)
+        out[r].fragments = st["fragments"]
+    a, b = out["compute"], out["gl"]
+    assert alpha(b).max() > 0.5 and a.fragments == pytest.approx(b.fragments, rel=0.01)
+    for name in a.layers:
+        x, y = a.layers[name].astype(np.float64), b.layers[name].astype(np.float64)
+        assert np.abs(x.sum() - y.sum()) <= 5e-3 * np.abs(y).sum() + 1e-6, name
+    apart = np.abs(alpha(a) - alpha(b)) > 0.05
+    assert apart.sum() <= 0.01 * (alpha(b) > 0).sum()
 
 
 def test_shuffled_hair_order_changes_no_pixel(gl):
@@ -214,8 +239,9 @@ def plane(z, x0=-1.5, x1=0.0, y0=-1.5, y1=1.5) -> Mesh:
     return Mesh(P, N, tri, uv).validate()
 
 
-def test_skin_holds_hair_out(gl):
-    sc = make_scene(skin=True)
+@pytest.mark.parametrize("rasteriser", RASTERISERS)
+def test_skin_holds_hair_out(gl, rasteriser):
+    sc = make_scene(skin=True, render={"rasteriser": rasteriser})
     W, H = sc.camera.resolution
     # the skin covers the left half of the picture at z = 0; one hair behind it, one in front,
     # one lying on it (its roots must not be hidden: the depth bias)

@@ -363,6 +363,7 @@ def draw_hair(ctx, p: FramePlan, objs: FrameObjects) -> tuple[np.ndarray, oit.Ti
     rib, res, fbo = objs.ribbons, objs.resolve, objs.fbo
     objs.hair.use(HAIR_UNIT)
     rib.set_view(p.view, HAIR_UNIT)
+    rib.hold_out(objs.depth)
     if p.culled:
         rib.cull_with(p.bounds)
     gl.set_uniform(res.program, "hp_hairs", HAIR_UNIT)

@@ -1,11 +1,17 @@
 """Hair on the GPU: the frame's hairs in one texture (uploaded chunk by chunk), drawn as ribbons
-tessellated by a geometry shader (``glsl/render_ribbon.*.glsl``).
+tessellated on the GPU by flatness, one pass per hair, and filled either by a compute pass that walks
+each ribbon's pixels (``glsl/render_ribbon_raster.comp.glsl``, ``[render] rasteriser = "compute"``, the
+default) or by a geometry shader and the GPU's rasteriser (``glsl/render_ribbon.*.glsl``, ``"gl"``);
+the fragment's coverage, mask and append are one piece of code for both
+(``glsl/render_ribbon_cover.glsl``).
 
-Why a geometry shader: one draw per chunk needs no intermediate vertex buffer (a compute pass writing
-the tessellated strips would need ~2 x 17 vertices x 32 bytes per hair, 3 GB for 3 M hairs), the
-segment count adapts per hair to its projected length, and the same shader runs on llvmpipe and on
-NVIDIA's EGL. The hair data lives in a texture rather than a storage buffer because llvmpipe caps a
-storage block at 128 MiB; the resolve pass reads the same texture to shade.
+Why per hair on the GPU: no intermediate vertex buffer (tessellated strips would need ~2 x 17
+vertices x 32 bytes per hair, 3 GB for 3 M hairs), the segment count adapts per hair to its projected
+length, and the same shaders run on llvmpipe and on NVIDIA's EGL. Why the compute pass by default: on
+llvmpipe the rasteriser's path spends most of its time on the set-up and binning of millions of thin
+triangles on the one thread that issues the draws (docs/render.md, *How it works*). The hair data
+lives in a texture rather than a storage buffer because llvmpipe caps a storage block at 128 MiB; the
+resolve pass reads the same texture to shade.
 """
 
 from __future__ import annotations
@@ -24,6 +30,8 @@ from . import subsamples
 
 TEXELS_PER_HAIR = 8
 MASK_UNIT = 15   # texture unit of the coverage-mask table: above every unit the resolve binds
+DEPTH_UNIT = 13  # the skin's depth, for the compute rasteriser's hold-out (below frame.MOTION_UNIT)
+GROUP = 64       # hairs per work group of the compute rasteriser
 
 
 TEXELS_NEXT = 4       # the motion texture: the next frame's control points
@@ -204,9 +212,14 @@ class RibbonPass:
             defines["HP_NO_MASKS"] = 1
         self.ctx = ctx
         self.settings = settings
-        self.program = glsl.program(ctx, vertex="render_ribbon.vert.glsl", geometry="render_ribbon.geom.glsl",
-                                    fragment="render_ribbon.frag.glsl", defines=defines)
-        self.vao = ctx.vertex_array(self.program, [])
+        self.compute = settings.rasteriser == "compute"
+        if self.compute:
+            self.program = glsl.compute(ctx, "render_ribbon_raster.comp.glsl", defines=defines)
+            self.vao = None
+        else:
+            self.program = glsl.program(ctx, vertex="render_ribbon.vert.glsl", geometry="render_ribbon.geom.glsl",
+                                        fragment="render_ribbon.frag.glsl", defines=defines)
+            self.vao = ctx.vertex_array(self.program, [])
         self.masks = subsamples.MaskTable(ctx)
         self.bounds = None
         self.index = None
@@ -222,6 +235,25 @@ class RibbonPass:
         set_uniform(p, "hp_depth_bias", float(self.settings.depth_bias))
         set_uniform(p, "hp_hairs", hair_unit)
         set_uniform(p, "hp_mask_table", MASK_UNIT)
+
+    def hold_out(self, depth):
+        """The skin's depth texture, which holds hair out (the rasteriser's early depth test; the compute
+        rasteriser reads it)."""
+        if self.compute:
+            depth.compare_func = ""   # read as values, not compared
+            depth.use(location=DEPTH_UNIT)
+            set_uniform(self.program, "hp_skin_depth", DEPTH_UNIT)
+
+    def _run(self, first: int, count: int, ids=None):
+        p = self.program
+        set_uniform(p, "hp_first", int(first))
+        set_uniform(p, "hp_n_hairs", int(count))
+        set_uniform(p, "hp_use_ids", ids is not None)
+        if ids is not None:
+            ids.bind_to_storage_buffer(5)
+        groups = max((count + GROUP - 1) // GROUP, 1)
+        gx = min(groups, 32768)
+        p.run(gx, (groups + gx - 1) // gx)
 
     def cull_with(self, bounds: np.ndarray):
         """Draw only the hairs whose :func:`screen_bounds` meet the tile (an index buffer per tile). The
@@ -240,7 +272,10 @@ class RibbonPass:
         self.masks.use(MASK_UNIT)
         if self.bounds is None:
             for lo in range(0, n_hairs, chunk):
-                self.vao.render(moderngl.POINTS, vertices=min(chunk, n_hairs - lo), first=lo)
+                if self.compute:
+                    self._run(lo, min(chunk, n_hairs - lo))
+                else:
+                    self.vao.render(moderngl.POINTS, vertices=min(chunk, n_hairs - lo), first=lo)
             return
         x0, y0, x1, y1 = self.bounds
         ids = np.nonzero((x0 < x + w) & (x1 > x) & (y0 < y + h) & (y1 > y))[0]
@@ -248,6 +283,13 @@ class RibbonPass:
             return
         # gl_VertexID of an indexed draw is the index itself: the hair's place in the texture
         ibo = self.ctx.buffer(np.ascontiguousarray(ids, np.uint32))
+        if self.compute:
+            try:
+                for lo in range(0, len(ids), chunk):
+                    self._run(lo, min(chunk, len(ids) - lo), ibo)
+            finally:
+                ibo.release()
+            return
         vao = self.ctx.vertex_array(self.program, [], index_buffer=ibo, index_element_size=4)
         try:
             for lo in range(0, len(ids), chunk):
@@ -257,6 +299,7 @@ class RibbonPass:
             ibo.release()
 
     def release(self):
-        self.vao.release()
+        if self.vao is not None:
+            self.vao.release()
         self.masks.release()
         self.program.release()

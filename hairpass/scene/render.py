@@ -55,6 +55,11 @@ class RenderSettings(Parameters):
         "straight hair is one segment", lo=1e-3, hi=16.0)
     segment_px: float = param("float", 0.0, "> 0: also the longest projected segment, pixels (0: by flatness "
                                             "alone)", lo=0.0)
+    rasteriser: str = param(
+        "str", "compute", "who fills the ribbons: `compute` (a compute pass, each hair's pixels walked by one "
+        "invocation; on llvmpipe, whose rasteriser spends most of its time on the set-up of thin triangles, "
+        "the faster) or `gl` (a geometry shader and the GPU's rasteriser); the same coverage formula either "
+        "way", choices=("compute", "gl"))
     max_segments: int = param("int", 16, "most segments per hair", lo=1, hi=32)
     masks: bool = param(
         "bool", True, "coverage masks (32 points a fragment): the fragments of a pixel combine by where they lie "
