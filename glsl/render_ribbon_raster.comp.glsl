@@ -25,6 +25,7 @@ layout(local_size_x = 64) in;
 #include "render_hair.glsl"
 #include "render_ribbon_cover.glsl"
 #include "render_ribbon_rows.glsl"
+#include "raster_triangles.glsl"
 
 layout(std430, binding = 5) readonly buffer HpIds { uint hp_ids[]; };
 
@@ -51,102 +52,21 @@ struct HpRow {
 
 float hp_total;   // this invocation's hair: its projected length, pixels
 
-float hp_cross(vec2 a, vec2 b) { return a.x * b.y - a.y * b.x; }
-
-// The edge function of p -> q at c, evaluated the same way whichever triangle asks (the end points in one
-// order): its sign for p -> q is `s` x the value, so two triangles sharing an edge get exactly opposite
-// values and a pixel centre on the edge goes to one of them only (the one for which s x the triangle's
-// orientation is positive), as a rasteriser's fill rule makes it.
-float hp_edge(vec2 p, vec2 q, vec2 c, out float s) {
-    bool keep = p.x < q.x || (p.x == q.x && p.y < q.y);
-    vec2 a = keep ? p : q, b = keep ? q : p;
-    s = keep ? 1.0 : -1.0;
-    return hp_cross(b - a, c - a);
-}
-
-// c in the triangle (v0, v1, v2) of orientation o (the sign of its area): the barycentric weights
-// (unnormalised: sum = |area|), or false
-bool hp_in_triangle(vec2 v0, vec2 v1, vec2 v2, float o, vec2 c, out vec3 lam) {
-    float s0, s1, s2;
-    float e0 = hp_edge(v1, v2, c, s0) * s0 * o;   // opposite v0
-    float e1 = hp_edge(v2, v0, c, s1) * s1 * o;
-    float e2 = hp_edge(v0, v1, c, s2) * s2 * o;
-    lam = vec3(e0, e1, e2);
-    return (e0 > 0.0 || (e0 == 0.0 && s0 * o > 0.0)) && (e1 > 0.0 || (e1 == 0.0 && s1 * o > 0.0))
-        && (e2 > 0.0 || (e2 == 0.0 && s2 * o > 0.0));
-}
-
-// narrow [lo, hi] (x on the row at height cy) to where the triangle's edge p -> q has c on its inner
-// side (orientation o), a loose bound: the exact tests decide
-void hp_span(inout float lo, inout float hi, vec2 p, vec2 q, float o, float cy) {
-    // inner side: o x cross(q - p, c - p) >= 0, linear in c.x: A x + B >= 0
-    vec2 e = q - p;
-    float A = -o * e.y, B = o * (e.x * (cy - p.y) + e.y * p.x);
-    if (abs(A) < 1e-9) {
-        if (B < -1e-6) hi = -1e30;
-    } else if (A > 0.0) {
-        lo = max(lo, -B / A);
-    } else {
-        hi = min(hi, -B / A);
-    }
-}
-
-void hp_tri_span(inout float lo, inout float hi, vec2 v0, vec2 v1, vec2 v2, float o, float cy) {
-    float l = -1e30, h = 1e30;
-    if (o != 0.0) {
-        hp_span(l, h, v0, v1, o, cy);
-        hp_span(l, h, v1, v2, o, cy);
-        hp_span(l, h, v2, v0, o, cy);
-    }
-    if (l <= h) {
-        lo = min(lo, l);
-        hi = max(hi, h);
-    }
-}
-
 // The fragments of the quad between rows a and b — the strip's two triangles (a.L, a.R, b.L) and
 // (a.R, b.R, b.L) — with the values the rasteriser interpolates there (the segment ending at row b:
 // its bow, first t, count).
 void hp_quad(HpRow a, HpRow b, vec3 bow, uint hair) {
-    vec2 lo = min(min(a.L, a.R), min(b.L, b.R)), hi = max(max(a.L, a.R), max(b.L, b.R));
-    // pixel centres (x + 0.5) in [lo, hi], inside the tile
-    ivec2 p0 = max(ivec2(ceil(lo - 0.5)), hp_tile.xy);
-    ivec2 p1 = min(ivec2(floor(hi - 0.5)), hp_tile.xy + hp_tile.zw - 1);
-    float o1 = sign(hp_cross(a.R - a.L, b.L - a.L)), o2 = sign(hp_cross(b.R - a.R, b.L - a.R));
-    // one loop over the quad's rows and their pixels (not a loop in a loop: the lanes of a SIMD
-    // register run as long as the longest of them, and their quads' rows differ in number and length)
-    int y = p0.y - 1, x = 0, x_end = -1;
-    while (true) {
-        if (x > x_end) {
-            if (++y > p1.y) break;
-            // the row's pixels within either triangle (a pixel's margin either way)
-            float cy = float(y) + 0.5, lo_x = 1e30, hi_x = -1e30;
-            hp_tri_span(lo_x, hi_x, a.L, a.R, b.L, o1, cy);
-            hp_tri_span(lo_x, hi_x, a.R, b.R, b.L, o2, cy);
-            x = max(p0.x, int(ceil(max(lo_x, -1e9) - 0.5)) - 1);
-            x_end = min(p1.x, int(floor(min(hi_x, 1e9) - 0.5)) + 1);
-            continue;
-        }
-        int px = x++;
-        vec2 c = vec2(float(px) + 0.5, float(y) + 0.5);
-        // the weights of a.L, a.R, b.L, b.R at c (two of them 0)
-        vec4 k;
-        vec3 lam;
-        if (o1 != 0.0 && hp_in_triangle(a.L, a.R, b.L, o1, c, lam)) {
-            k = vec4(lam.x, lam.y, lam.z, 0.0);
-        } else if (o2 != 0.0 && hp_in_triangle(a.R, b.R, b.L, o2, c, lam)) {
-            k = vec4(0.0, lam.x, lam.z, lam.y);
-        } else {
-            continue;
-        }
-        k /= k.x + k.y + k.z + k.w;
+    HpWalk walk = hp_walk_begin(a.L, a.R, b.L, b.R, hp_tile.xy, hp_tile.xy + hp_tile.zw - 1);
+    ivec2 px;
+    vec4 k;   // the weights of a.L, a.R, b.L, b.R
+    while (hp_walk_next(walk, px, k)) {
         float ka = k.x + k.y, kb = k.z + k.w;   // row a's weight, row b's
         float zw = 0.5 * (ka * a.zn + kb * b.zn) + 0.5;
-        if (zw >= texelFetch(hp_skin_depth, ivec2(px, y), 0).r) continue;   // held out by the skin
+        if (zw >= texelFetch(hp_skin_depth, px, 0).r) continue;   // held out by the skin
         // perspective-correct (the world point, v): the weights over w
         float sp = kb * b.inv_w / (ka * a.inv_w + kb * b.inv_w);
         float along = ka * a.along + kb * b.along;
-        hp_ribbon_fragment(ivec2(px, y), hair, mix(a.t, b.t, sp), (k.y - k.x) * a.ext + (k.w - k.z) * b.ext,
+        hp_ribbon_fragment(px, hair, mix(a.t, b.t, sp), (k.y - k.x) * a.ext + (k.w - k.z) * b.ext,
                            vec2(along, hp_total - along), ka * a.perp + kb * b.perp,
                            ka * a.half_w + kb * b.half_w, ka * a.true_w + kb * b.true_w,
                            ka * a.alpha + kb * b.alpha, mix(a.P, b.P, sp), bow);

@@ -29,45 +29,23 @@ noperspective out vec2 v_normal;    // unit texel-space normal of the centre lin
 noperspective out float v_alpha;    // opacity x thin-hair reduction
 noperspective out float v_depth;    // linear light depth, world units
 
-vec3 bezier(float t) {
-    float s = 1.0 - t;
-    return s * s * s * in_p0 + 3.0 * s * s * t * in_p1 + 3.0 * s * t * t * in_p2 + t * t * t * in_p3;
-}
-
-vec3 bezier_d(float t) {
-    float s = 1.0 - t;
-    return 3.0 * s * s * (in_p1 - in_p0) + 6.0 * s * t * (in_p2 - in_p1) + 3.0 * t * t * (in_p3 - in_p2);
-}
+#include "shadow_ribbon.glsl"
 
 void main() {
     int k = gl_VertexID >> 1;
     float side = (gl_VertexID & 1) == 0 ? -1.0 : 1.0;
-    float t = float(k) / float(HP_SM_SEGMENTS);
-    vec3 P = bezier(t);
-    vec3 D = bezier_d(t);
-    vec4 c = hp_sm_M * vec4(P, 1.0);
-    vec4 dc = hp_sm_M * vec4(D, 0.0);
-    v_depth = c.z;
-    if (c.w <= 1e-6) {   // behind a spot light: outside the clip volume
+    HpSmVertex v = hp_sm_vertex(in_p0, in_p1, in_p2, in_p3, in_width, in_opacity, float(k) / float(HP_SM_SEGMENTS));
+    v_depth = v.depth;
+    if (v.behind) {   // behind a spot light: outside the clip volume
         gl_Position = vec4(0.0, 0.0, 2.0, 1.0);
         v_across = v_half = v_alpha = 0.0;
         v_normal = vec2(0.0);
         return;
     }
-    vec2 px = (c.xy / c.w * 0.5 + 0.5) * hp_sm_res;
-    vec2 dpx = (dc.xy * c.w - c.xy * dc.w) / (c.w * c.w) * 0.5 * hp_sm_res;
-    // a hair pointing at the light has no projected tangent: any normal will do
-    vec2 n = dot(dpx, dpx) > 1e-12 ? normalize(vec2(-dpx.y, dpx.x)) : vec2(1.0, 0.0);
-    float texel = hp_sm_texel.x + hp_sm_texel.y * c.z;
-    float w = mix(in_width.x, in_width.y, t) / texel;
-    float drawn = max(w, hp_sm_min_width);
-    // dilation: the outermost samples are 0.375 texel from the centre along each axis, so a texel
-    // with a sample inside the ribbon has its centre within 0.375 (|n.x| + |n.y|) of the ribbon's edge
-    float extent = 0.5 * drawn + hp_sm_dilate * (abs(n.x) + abs(n.y));
-    v_across = side * extent;
-    v_half = 0.5 * drawn;
-    v_normal = n;
-    v_alpha = clamp(mix(in_opacity.x, in_opacity.y, t), 0.0, 1.0) * (drawn > 0.0 ? w / drawn : 0.0);
-    vec2 q = px + n * (side * extent);
-    gl_Position = vec4(q / hp_sm_res * 2.0 - 1.0, hp_sm_ndc_z(c.z), 1.0);
+    v_across = side * v.extent;
+    v_half = v.half_w;
+    v_normal = v.normal;
+    v_alpha = v.alpha;
+    vec2 q = v.px + v.normal * (side * v.extent);
+    gl_Position = vec4(q / hp_sm_res * 2.0 - 1.0, hp_sm_ndc_z(v.depth), 1.0);
 }

@@ -38,19 +38,20 @@ def geometry():
     return fur(), sphere()
 
 
-def without_and_with(gl, geometry, light, eps, **off):
+def without_and_with(gl, geometry, light, eps, rasteriser="compute", **off):
     """The 160² deep map of ``light`` built with ``off`` (a cull turned off) and as by default."""
     hairs, skin = geometry
     s = sc.from_dict({"light": [{**LIGHTS[light], "shadow": "deep", "shadow_resolution": 160,
                                  "shadow_error": eps}]})
-    return (shadow.build_light(gl, s.lights[0], hairs, skin, **off),
-            shadow.build_light(gl, s.lights[0], hairs, skin))
+    return (shadow.build_light(gl, s.lights[0], hairs, skin, rasteriser=rasteriser, **off),
+            shadow.build_light(gl, s.lights[0], hairs, skin, rasteriser=rasteriser))
 
 
+@pytest.mark.parametrize("rasteriser", ["compute", "gl"])
 @pytest.mark.parametrize("light", ["distant", "spot"])
 @pytest.mark.parametrize("eps", [0.0, 0.01])
-def test_culled_build_has_the_same_nodes(gl, geometry, light, eps):
-    full, culled = without_and_with(gl, geometry, light, eps, cull=False)
+def test_culled_build_has_the_same_nodes(gl, geometry, light, eps, rasteriser):
+    full, culled = without_and_with(gl, geometry, light, eps, rasteriser, cull=False)
     assert np.array_equal(culled.index, full.index)
     assert np.array_equal(culled.pool, full.pool)
     # the far side's fur is gone before the lists: far fewer fragments, yet every node kept
@@ -192,3 +193,23 @@ def raster_rows(gl, hairs, skin):
         return geom.hair_inst.copy()
     finally:
         geom.release()
+
+
+@pytest.mark.parametrize("light", ["distant", "spot"])
+def test_the_compute_raster_and_the_gpus_give_the_same_map(gl, geometry, light):
+    """The deep pass's ribbons filled by the compute pass (shadow_deep_raster.comp.glsl, the default) and
+    by llvmpipe's rasteriser: the same texels and, to the rasteriser's rounding, the same fragments and
+    visibility (looked up on the CPU, hairpass.shadow.lookup, at points through the fur)."""
+    from hairpass.shadow import lookup
+
+    hairs, skin = geometry
+    s = sc.from_dict({"light": [{**LIGHTS[light], "shadow": "deep", "shadow_resolution": 160}]})
+    maps = {r: shadow.build_light(gl, s.lights[0], hairs, skin, rasteriser=r) for r in ("compute", "gl")}
+    a, b = maps["compute"], maps["gl"]
+    assert a.stats["fragments"] == pytest.approx(b.stats["fragments"], rel=0.01)
+    assert np.mean(a.index[..., 1] > 0) == pytest.approx(np.mean(b.index[..., 1] > 0), abs=0.002)
+    rng = np.random.default_rng(2)
+    P = hairs.P[rng.integers(0, len(hairs), 4000), rng.integers(0, 4, 4000)].astype(np.float64)
+    va, vb = lookup.visibility(a, P), lookup.visibility(b, P)
+    assert 0.05 < vb.mean() < 0.95                      # points in light and in shadow
+    assert np.abs(va - vb).mean() < 1e-3 and np.abs(va - vb).max() < 0.15   # seen: 3e-5, 0.105

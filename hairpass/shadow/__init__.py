@@ -66,13 +66,15 @@ def grid_helpers(scene) -> tuple:
 
 
 def build_light(ctx, light: Light, hairs, skin=None, geom=None, skin_tex=None, mode: str | None = None,
-                cull: bool = True, hair_cull: bool = True, helpers=lightspace.WORLD_UP) -> LightMap:
+                cull: bool = True, hair_cull: bool = True, helpers=lightspace.WORLD_UP,
+                rasteriser: str = "compute") -> LightMap:
     """One light's map, made as its shadow keys say. ``mode`` overrides ``light.shadow`` (benchmarks
     compare modes on one scene);
     ``cull=False`` turns off the deep build's culling behind the skin (the same map, slower: tests and
     the benchmark compare the two); ``hair_cull=False`` keeps that culling but draws every hair
     (whole hairs behind the skin are otherwise left out of the draw: the same map); ``helpers``: the
-    texel grid's orientation (:func:`grid_helpers` of the scene; default world y)."""
+    texel grid's orientation (:func:`grid_helpers` of the scene; default world y); ``rasteriser``: who
+    fills the deep pass's ribbons, ``[render] rasteriser`` (``"compute"`` or ``"gl"``)."""
     mode = mode or light.shadow
     m = LightMap(light.name, mode, None, light.shadow_bias, 2.0 * light.shadow_bias, light.shadow_filter,
                  light.shadow_error)
@@ -90,7 +92,7 @@ def build_light(ctx, light: Light, hairs, skin=None, geom=None, skin_tex=None, m
             skin_tex = raster.nearest_depth(ctx, geom, m.frame, "skin")
         if mode == "deep":
             r = deep.build(ctx, geom, m.frame, m.eps, skin_tex, key=(light.name, m.frame.resolution),
-                           cull=cull, hair_cull=hair_cull)
+                           cull=cull, hair_cull=hair_cull, compute=rasteriser == "compute")
             m.index, m.pool = r.index, r.pool
             m.stats.update(fragments=r.fragments, passes=r.passes, nodes=int(len(r.pool)), hairs_drawn=r.hairs)
         elif mode == "depth":
@@ -131,7 +133,7 @@ def code_digest() -> str:
 def maps_key(scene, hairs, skin) -> str:
     """A digest of everything the maps depend on (lights' shadow keys, hair, skin, the code): a cache key."""
     h = hashlib.sha256(code_digest().encode())
-    h.update(repr(grid_helpers(scene)).encode())
+    h.update(repr((grid_helpers(scene), scene.render.rasteriser)).encode())
     for light in scene.lights:
         h.update(repr((light.name, light.type, light.direction.tolist(), light.position.tolist(),
                        light.cone_angle, light.penumbra, light.shadow, light.shadow_resolution,
@@ -175,7 +177,8 @@ def build(ctx, scene, hairs, skin=None, frame=None, cache=None) -> ShadowMaps:
         geom = raster.Geometry(ctx, hairs, skin)
         try:
             for light in scene.lights:
-                lights.append(build_light(ctx, light, hairs, skin, geom, helpers=grid_helpers(scene)))
+                lights.append(build_light(ctx, light, hairs, skin, geom, helpers=grid_helpers(scene),
+                                          rasteriser=scene.render.rasteriser))
         finally:
             geom.release()
     else:

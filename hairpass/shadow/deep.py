@@ -156,7 +156,7 @@ def _estimate(P, width, frame: LightFrame) -> int:
 
 
 def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=None, key=None,
-          estimate: int | None = None, cull: bool = True, hair_cull: bool = True) -> DeepResult:
+          estimate: int | None = None, cull: bool = True, hair_cull: bool = True, compute: bool = True) -> DeepResult:
     """The deep map of one light. ``skin_tex``: the skin's nearest-depth texture or None.
 
     ``cull``: hair fragments behind the skin are culled by the depth test before they are stored
@@ -165,7 +165,8 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
     draw (:mod:`.cull`; the same nodes, less vertex work; ``False`` only to compare).
     ``key`` (light name, resolution): the fragments this build counts are the next one's first guess
     of the fragment arrays' size; ``estimate``: the guess for a first build (default: from the hairs
-    drawn). A wrong guess costs a pass, never a wrong map.
+    drawn). A wrong guess costs a pass, never a wrong map. ``compute``: the ribbons filled by a compute
+    pass (the default, ``[render] rasteriser``), else by the GPU's rasteriser (:func:`_raster`).
 
     Every GPU buffer stays within the driver's storage-block limit (128 MiB on llvmpipe): the map is
     drawn in bands of rows small enough for the heads, the fragment arrays and the node pool.
@@ -190,7 +191,7 @@ def build(ctx, geom: raster.Geometry, frame: LightFrame, eps: float, skin_tex=No
         while bands:
             y0, y1 = bands.pop(0)
             passes += 1
-            count = _raster(ctx, geom, frame, buffers, y0, y1, depth, subset)
+            count = _raster(ctx, geom, frame, buffers, y0, y1, depth, subset, compute=compute)
             most = max(most, count)
             if count > buffers.capacity:
                 if count <= cap_max:
@@ -328,7 +329,7 @@ def _cull_depth(ctx, frame: LightFrame, skin_tex):
     in the ribbons' window depth (``glsl/shadow_cull.frag.glsl``), 1 where there is no skin. The margin
     covers the rounding between a fragment's window depth (24 bits) and its linear depth."""
     res = frame.resolution
-    depth = ctx.depth_renderbuffer((res, res))
+    depth = ctx.depth_texture((res, res))   # a texture: the compute raster reads it
     fbo = ctx.framebuffer(depth_attachment=depth)
     prog = raster.program(ctx, "cull-depth", vertex="shadow_cull.vert.glsl", fragment="shadow_cull.frag.glsl")
     raster.set_frame(prog, frame)
@@ -350,7 +351,8 @@ def _cull_depth(ctx, frame: LightFrame, skin_tex):
     return depth
 
 
-def _raster(ctx, geom, frame, buffers, y0, y1, depth=None, subset=None, regions: bool = True) -> int:
+def _raster(ctx, geom, frame, buffers, y0, y1, depth=None, subset=None, regions: bool = True,
+            compute: bool = True) -> int:
     """Draw the band of rows [y0, y1) into the fragment lists -> fragments counted. ``depth``: the
     cull's depth buffer (:func:`_cull_depth`) or None; ``subset``: the hairs to draw (see
     :meth:`raster.Geometry.draw_hair`), None for all.
@@ -359,21 +361,45 @@ def _raster(ctx, geom, frame, buffers, y0, y1, depth=None, subset=None, regions:
     last ¼) that a full region spills into (``glsl/shadow_deep.frag.glsl``): two raster threads do not
     share a counter or a cache line of the arrays. If the fragments fit the arrays but the spare part
     was too small for the regions' spill (hair crowded into a few tiles), the band is drawn again with
-    every slot from the spare part (``regions=False``, one counter: any order gives the same nodes)."""
+    every slot from the spare part (``regions=False``, one counter: any order gives the same nodes).
+
+    ``compute``: the ribbons filled by ``glsl/shadow_deep_raster.comp.glsl`` (a compute pass walking each
+    hair's texels), else by the vertex and fragment shaders and the GPU's rasteriser; the same strips,
+    the same samples and appends."""
     res = frame.resolution
     # only the band's heads: a kept buffer may be larger (a bigger map built before)
     buffers.heads.clear(size=4 * (y1 - y0) * res, chunk=b"\xff\xff\xff\xff")
     buffers.counter.clear(size=64 * (REGIONS + 1))
-    prog = raster.ribbon_program(ctx, "shadow_deep.frag.glsl", {"HP_SM_REGIONS": REGIONS})
     tiles = -(-res // 64) * (-(-y1 // 64) - y0 // 64)   # the 64 x 64 tiles the band touches
     region = buffers.capacity * 3 // 4 // REGIONS if REGIONS and regions and tiles >= MIN_TILES * REGIONS else 0
+    if compute:
+        _fill_compute(ctx, geom, frame, buffers, y0, y1, depth, subset, region)
+    else:
+        _fill_gl(ctx, geom, frame, buffers, y0, y1, depth, subset, region)
+    c = np.frombuffer(buffers.counter.read(), np.uint32).reshape(-1, 16)[:REGIONS + 1, 0].astype(np.int64)
+    if not region:
+        return int(c[0])
+    total = int(np.minimum(c[1:], region).sum() + c[0])
+    if c[0] > buffers.capacity - REGIONS * region and total <= buffers.capacity:
+        return _raster(ctx, geom, frame, buffers, y0, y1, depth, subset, regions=False, compute=compute)
+    return total
+
+
+def _set_band(prog, frame, buffers, y0, region):
     raster.set_frame(prog, frame)
     gl.set_uniform(prog, "hp_sm_dilate", raster.DILATE)
     gl.set_uniform(prog, "hp_sm_min_width", raster.MIN_WIDTH)
     gl.set_uniform(prog, "hp_sm_capacity", int(buffers.capacity))
     gl.set_uniform(prog, "hp_sm_region", int(region))
-    gl.set_uniform(prog, "hp_sm_ires", int(res))
+    gl.set_uniform(prog, "hp_sm_ires", int(frame.resolution))
     gl.set_uniform(prog, "hp_sm_row0", int(y0))
+
+
+def _fill_gl(ctx, geom, frame, buffers, y0, y1, depth, subset, region):
+    """The band's fragments by the ribbons' vertex and fragment shaders (the GPU's rasteriser)."""
+    res = frame.resolution
+    prog = raster.ribbon_program(ctx, "shadow_deep.frag.glsl", {"HP_SM_REGIONS": REGIONS})
+    _set_band(prog, frame, buffers, y0, region)
     ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
     if depth is None:
         fbo = ctx.empty_framebuffer((res, res))
@@ -393,13 +419,30 @@ def _raster(ctx, geom, frame, buffers, y0, y1, depth=None, subset=None, regions:
         ctx.disable(moderngl.DEPTH_TEST)
     fbo.scissor = None
     gl.release_framebuffer(ctx, fbo)
-    c = np.frombuffer(buffers.counter.read(), np.uint32).reshape(-1, 16)[:REGIONS + 1, 0].astype(np.int64)
-    if not region:
-        return int(c[0])
-    total = int(np.minimum(c[1:], region).sum() + c[0])
-    if c[0] > buffers.capacity - REGIONS * region and total <= buffers.capacity:
-        return _raster(ctx, geom, frame, buffers, y0, y1, depth, subset, regions=False)
-    return total
+
+
+def _fill_compute(ctx, geom, frame, buffers, y0, y1, depth, subset, region):
+    """The band's fragments by ``glsl/shadow_deep_raster.comp.glsl``: the hairs' rows bound a storage
+    block at a time (one block holds at most the driver's limit: 2 M hairs on llvmpipe)."""
+    prog = raster.compute_program(ctx, "shadow_deep_raster.comp.glsl",
+                                  {"HP_SM_REGIONS": REGIONS, "HP_SM_SEGMENTS": raster.SEGMENTS})
+    _set_band(prog, frame, buffers, y0, region)
+    gl.set_uniform(prog, "hp_sm_row1", int(y1))
+    gl.set_uniform(prog, "hp_sm_culled", depth is not None)
+    if depth is not None:
+        depth.compare_func = ""   # read as values
+        depth.use(0)
+        gl.set_uniform(prog, "hp_sm_cull", 0)
+    buffers.bind()
+    buffer, count = (geom.hair_buffer, geom.n_hairs) if subset is None else subset
+    row = 16 * 4
+    per = max(64, gl.max_storage_block(ctx) // row // 64 * 64)
+    for lo in range(0, count, per):
+        n = min(per, count - lo)
+        buffer.bind_to_storage_buffer(5, offset=lo * row, size=n * row)
+        gl.set_uniform(prog, "hp_sm_n_hairs", int(n))
+        raster.run_compute(prog, n)
+    ctx.memory_barrier()
 
 
 def pool_guess(n_frag: int, n_texels: int) -> int:
