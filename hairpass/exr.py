@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import OpenEXR
 
-from . import limits
+from . import limits, parallel
 from .errors import InputError
 from .files import atomic_path, input_file
 
@@ -236,12 +236,16 @@ def _planes(arrays: dict, box, H: int, W: int) -> dict[str, np.ndarray]:
 def _deinterleave(v: np.ndarray) -> np.ndarray:
     """(h, w, C) any strides -> C-contiguous float32 (C, h, w), a few rows at a time: each block of rows
     stays in the cache while its C channels are taken out (5x quicker than a channel at a time, each
-    pass over the whole array, on the 28 channels of a render's hair)."""
+    pass over the whole array, on the 28 channels of a render's hair), the rows split over the cores
+    (:mod:`hairpass.parallel`)."""
     h, w, c = v.shape
     out = np.empty((c, h, w), np.float32)
     rows = max(1, (1 << 20) // max(1, w * c * v.itemsize))
-    for r in range(0, h, rows):
-        out[:, r:r + rows] = v[r:r + rows].transpose(2, 0, 1)
+
+    def part(lo, hi):   # the row blocks of [lo, hi): the halves of a frame on two cores at once
+        for r in range(lo, hi, rows):
+            out[:, r:min(r + rows, hi)] = v[r:min(r + rows, hi)].transpose(2, 0, 1)
+    parallel.map_parts(h, part, min_part=8 * rows)
     return out
 
 

@@ -78,6 +78,7 @@ SCENE = sorted(m for m in MODULES if m == "hairpass.scene" or m.startswith("hair
 # what a section's declaration may stand on: the parameter type, the errors, the EXR's compressions, the
 # limits (pixels, texels) and the finding of a key's line in the TOML text
 SCENE_BASE = {"hairpass.param", "hairpass.errors", "hairpass.exr", "hairpass.files", "hairpass.limits",
+              "hairpass.parallel",
               "hairpass.tomltext"}
 
 

@@ -21,7 +21,7 @@ import math
 import moderngl
 import numpy as np
 
-from .. import glsl
+from .. import glsl, parallel
 from ..errors import RenderError
 from ..model import Hairs
 from ..shading import per_hair
@@ -103,10 +103,14 @@ class HairTexture:
         # one block for every chunk, whole rows (a fresh 34 MB array a chunk was paged in anew each time)
         block = np.empty((min(step, rows * self.per_row), TEXELS_PER_HAIR, 4), np.float32)
         for lo in range(0, self.count, step):
-            part = pack(hairs.take(slice(lo, lo + step)), shading, maps,
-                        None if group is None else group[lo:lo + step], looks, out=block)
-            n_rows = math.ceil(len(part) / self.per_row)
-            block[len(part):n_rows * self.per_row] = 0.0   # the last row's rest
+            n = min(step, self.count - lo)
+
+            def part(a, b, lo=lo):   # hairs [lo + a, lo + b) into their rows of the block, on their own core
+                pack(hairs.take(slice(lo + a, lo + b)), shading, maps,
+                     None if group is None else group[lo + a:lo + b], looks, out=block[a:b])
+            parallel.map_parts(n, part, min_part=16384)
+            n_rows = math.ceil(n / self.per_row)
+            block[n:n_rows * self.per_row] = 0.0   # the last row's rest
             self.texture.write(block[:n_rows * self.per_row],
                                viewport=(0, lo // self.per_row, self.per_row * TEXELS_PER_HAIR, n_rows))
 

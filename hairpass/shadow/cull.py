@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import raster
+from .. import parallel
 from .lightspace import LightFrame
 
 
@@ -86,7 +87,10 @@ def kept(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarray, margin: fl
     if len(inst) == 0:
         return np.zeros(0, bool)
     levels = pyramid(skin_depth)
-    return np.concatenate([_kept(inst[i:i + CHUNK], frame, levels, margin) for i in range(0, len(inst), CHUNK)])
+
+    def part(lo, hi):   # the chunks of [lo, hi), on their own core
+        return [_kept(inst[i:min(i + CHUNK, hi)], frame, levels, margin) for i in range(lo, hi, CHUNK)]
+    return np.concatenate([k for ks in parallel.map_parts(len(inst), part, min_part=CHUNK // 4) for k in ks])
 
 
 def _kept(inst: np.ndarray, frame: LightFrame, levels: list[np.ndarray], margin: float) -> np.ndarray:
@@ -145,6 +149,15 @@ def estimate_fragments(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarr
         sample = inst[::step]
         return int(round(estimate_fragments(sample, frame, skin_depth, margin) * len(inst) / len(sample)))
     res = frame.resolution
+    # each hair's guess on its own core's part, summed over the whole array at once (the same sum)
+    each = parallel.map_parts(len(inst), lambda lo, hi: _fragments(inst[lo:hi], frame, skin_depth, margin),
+                              min_part=CHUNK // 4)
+    return int(np.concatenate(each).sum())
+
+
+def _fragments(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarray, margin: float) -> np.ndarray:
+    """:func:`estimate_fragments` of each hair of ``inst``, float64."""
+    res = frame.resolution
     Q = np.matmul(_THIRDS, np.asarray(inst[:, :12], np.float64).reshape(-1, 4, 3))   # (not einsum: 3x slower)
     x, y, z = (a.reshape(-1, 4) for a in frame.project(Q.reshape(-1, 3)))
     length = np.nan_to_num(np.hypot(np.diff(x, axis=1), np.diff(y, axis=1)).sum(1), nan=0.0)
@@ -157,4 +170,4 @@ def estimate_fragments(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarr
     on = (xi >= 0) & (xi < res) & (yi >= 0) & (yi < res)
     skin = np.asarray(skin_depth)[np.clip(yi, 0, res - 1), np.clip(xi, 0, res - 1)]
     seen = (on & (z <= skin + margin)).mean(1)
-    return int(((length + 1.0) * (width + 1.0) * seen).sum())
+    return (length + 1.0) * (width + 1.0) * seen
