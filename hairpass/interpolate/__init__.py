@@ -21,6 +21,7 @@ from ..errors import InputError
 from ..param import Parameters, param, same_as
 from ..model import COORD_MAX, ControlHairs, Hairs
 from ..scene.hair import Hair
+from .. import parallel
 from . import kernel, modes, reference, sampling
 from . import params as params_mode
 from .sampling import counts
@@ -113,7 +114,7 @@ def iter_interpolate(ch: ControlHairs, options: InterpolateOptions | None = None
         def base(tri, k):
             return reference.base(pk, tri, k, o.seed)
 
-    for rows in sampling.blocks(n, o.block):
+    def block(rows) -> Hairs:
         tri, k = sampling.hair_index(n, rows)
         weight = None
         if lod_f is not None:
@@ -140,9 +141,22 @@ def iter_interpolate(ch: ControlHairs, options: InterpolateOptions | None = None
             i = int(np.flatnonzero(far)[0])
             raise InputError(f"triangle {int(ch.triangle_id[tri[i]])} grows a hair beyond ±{COORD_MAX:g} (or not "
                              "finite): check its control hairs' cvs and groom parameters", ch.path or None)
-        yield Hairs(P=P, width=width, colour=f["colour"], opacity=f["opacity"],
+        return Hairs(P=P, width=width, colour=f["colour"], opacity=f["opacity"],
                     surface_normal=f["surface_normal"], surface_uv=f["surface_uv"],
                     triangle_id=ch.triangle_id[tri], rand=f["rand"])
+
+    if o.backend == "jit":
+        for rows in sampling.blocks(n, o.block):
+            yield block(rows)
+    else:
+        # the numpy reference on every core: blocks of about a core's share (each hair's values are its
+        # own, whatever block it falls in), at most one a core in flight (memory stays flat), in order
+        size = min(o.block, max(parallel.MIN_PART, -(-int(n.sum()) // parallel.WORKERS)))
+        runs = list(sampling.blocks(n, size))
+        for i in range(0, len(runs), parallel.WORKERS):
+            window = runs[i:i + parallel.WORKERS]
+            yield from parallel.map_parts(len(window), lambda lo, hi, w=window: block(w[lo]), count=len(window),
+                                          min_part=1)
     if o.guard and ch.guard is not None and len(ch.guard):
         yield ch.guard
 

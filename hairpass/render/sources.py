@@ -62,10 +62,12 @@ def load_hair(hair: Hair, frame=None, camera=None) -> Hairs:
     return scale_opacity(Hairs.concat(parts), hair)
 
 
-# hairs: below this, a process that has not imported Dr.Jit interpolates with the numpy reference, which
-# takes less time than importing Dr.Jit does (30k hairs: 0.03 s against 0.32 s cold; 300k: 0.25 s both;
-# 3 M: 2.0 s against 0.94 s); the two give the same bits in control-point mode (tests/test_interpolate.py)
-JIT_FROM = 250_000
+# hairs: below this, a process that has not imported Dr.Jit interpolates with the numpy reference, on
+# every core (hairpass.parallel), which takes less time than importing Dr.Jit and running it does (2
+# cores, cold processes, the control file's read included: 300k hairs 0.33-0.36 s against 0.46-0.47 s;
+# 1 M 0.57 s both; 3 M 1.08 s against 1.28 s; on one core the reference's 3 M was 2.0 s against 0.94 s);
+# the two give the same bits in control-point mode (tests/test_interpolate.py)
+JIT_FROM = 4_000_000
 
 
 def backend_for(ch, hair: Hair) -> str:
