@@ -49,6 +49,7 @@ $(VENV)/.installed: pyproject.toml
 	@[ -x $(PY) ] || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[test]'
+	$(PY) -m compileall -q hairpass comp   # bytecode, as a wheel's install makes it (an editable one does not)
 	touch $@
 
 clean:

@@ -26,6 +26,7 @@ process and peak RSS (the child's ``ru_maxrss``, llvmpipe's "GPU" memory include
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import os
 import subprocess
@@ -136,6 +137,10 @@ def main():
         wall, _, ref, line = mitsuba(a.ref_spp, ref_path)
         print(f"reference: Mitsuba {a.ref_spp} spp, {wall:.1f} s ({line})")
 
+    # the package's bytecode, as an installed wheel has it: a checkout run with PYTHONDONTWRITEBYTECODE
+    # set (these machines set it) would compile every module changed since in every timed process
+    # (0.1-0.2 s of the start-up); Mitsuba's modules come compiled from their wheels
+    compileall.compile_dir(str(HERE.parent / "hairpass"), quiet=1)
     # ours and Mitsuba at 4 spp, alternated, best of --runs
     ours_best, m4_best, stats = 1e9, 1e9, None
     for i in range(a.runs):
