@@ -145,18 +145,26 @@ float hp_visibility_box(int light, vec3 world_pos, float bias, vec2 extent, vec2
     ivec2 s = max(ivec2(1), ivec2(ceil(2.0 * R / float(HP_SHADOW_TAPS))));
     ivec2 a = ivec2(ceil(pt - R)), b = ivec2(floor(pt + R));
     float sum = 0.0, wsum = 0.0;
-    for (int y = a.y; y <= b.y; y += s.y) {
-        float wy = 1.0 - abs(float(y) - pt.y) / R.y;
-        if (wy <= 0.0) continue;
-        for (int x = a.x; x <= b.x; x += s.x) {
-            float w = wy * (1.0 - abs(float(x) - pt.x) / R.x);
-            if (w <= 0.0) continue;
+    // the taps in one loop, row after row (the same order, the same sums): a SIMD register's lanes run
+    // as many iterations as the lane with the most taps, where two nested loops ran the most columns
+    // times the most rows of any lane
+    int x = a.x, y = a.y;
+    float wy = 1.0 - abs(float(y) - pt.y) / R.y;
+    while (y <= b.y) {
+        float w = wy * (1.0 - abs(float(x) - pt.x) / R.x);
+        if (wy > 0.0 && w > 0.0) {
             // the receiver's own depth at this texel (its plane, where a slope is given)
             float zt = z + dot(slope, vec2(float(x), float(y)) - pt);
             float v = zt < zz.x ? 1.0
                     : hp_shadow_texel(light, mode, ivec2(x, y), zt, clamp((zt - zz.x) * zz.y, 0.0, 1.0) * 8388607.0);
             sum += w * v;
             wsum += w;
+        }
+        x += s.x;
+        if (x > b.x) {
+            x = a.x;
+            y += s.y;
+            wy = 1.0 - abs(float(y) - pt.y) / R.y;
         }
     }
     return wsum > 0.0 ? sum / wsum : 1.0;
