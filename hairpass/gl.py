@@ -144,6 +144,15 @@ def set_uniform_array(prog, name: str, rows, dtype):
     u.write(a.tobytes())
 
 
+def run_compute(prog, n: int, local: int = 64):
+    """Dispatch ``n`` invocations of a compute shader with ``local`` a group as a 2D grid of groups (one
+    dimension holds at most 65535); the shader takes invocation gl_GlobalInvocationID.x +
+    gl_GlobalInvocationID.y * gl_NumWorkGroups.x * local and skips those from ``n`` on."""
+    groups = max((n + local - 1) // local, 1)
+    gx = min(groups, 32768)
+    prog.run(gx, (groups + gx - 1) // gx)
+
+
 def max_storage_block(ctx) -> int:
     """The largest shader storage block the driver binds (llvmpipe: 128 MiB)."""
     return int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27))

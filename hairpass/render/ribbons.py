@@ -25,7 +25,7 @@ from .. import glsl, parallel
 from ..errors import RenderError
 from ..model import Hairs
 from ..shading import per_hair
-from ..gl import max_texture_size, set_uniform
+from ..gl import max_texture_size, run_compute, set_uniform
 from . import subsamples
 
 TEXELS_PER_HAIR = 8
@@ -255,9 +255,7 @@ class RibbonPass:
         set_uniform(p, "hp_use_ids", ids is not None)
         if ids is not None:
             ids.bind_to_storage_buffer(5)
-        groups = max((count + GROUP - 1) // GROUP, 1)
-        gx = min(groups, 32768)
-        p.run(gx, (groups + gx - 1) // gx)
+        run_compute(p, count, GROUP)
 
     def cull_with(self, bounds: np.ndarray):
         """Draw only the hairs whose :func:`screen_bounds` meet the tile (an index buffer per tile). The

@@ -441,7 +441,7 @@ def _fill_compute(ctx, geom, frame, buffers, y0, y1, depth, subset, region):
         n = min(per, count - lo)
         buffer.bind_to_storage_buffer(5, offset=lo * row, size=n * row)
         gl.set_uniform(prog, "hp_sm_n_hairs", int(n))
-        raster.run_compute(prog, n)
+        gl.run_compute(prog, n)
     ctx.memory_barrier()
 
 
@@ -493,7 +493,7 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
             gl.set_uniform(prog, "hp_sm_capacity", capacity)
             gl.set_uniform(prog, "hp_sm_second_pass", 0)
             gl.set_uniform(prog, "hp_sm_n_redo", 0)
-            raster.run_compute(prog, tiles * TILE * TILE)
+            gl.run_compute(prog, tiles * TILE * TILE)
             ctx.memory_barrier()
             return _read_counts(out, n)
 
@@ -529,7 +529,7 @@ def _resolve(ctx, buffers, n_frag, skin_tex, frame, eps, y0, y1, limit):
                 gl.set_uniform(prog2, "hp_sm_capacity", capacity)
                 gl.set_uniform(prog2, "hp_sm_second_pass", 1)
                 gl.set_uniform(prog2, "hp_sm_n_redo", len(todo))
-                raster.run_compute(prog2, len(todo))
+                gl.run_compute(prog2, len(todo))
                 ctx.memory_barrier()
                 c = _read_counts(out, n)
                 used = int(np.frombuffer(alloc.read(), np.uint32)[0])
@@ -568,7 +568,7 @@ def _compact(ctx, out, dst: np.ndarray, scratch, n: int, total: int) -> np.ndarr
     for b, unit in ((out, 0), (dst_buf, 1), (scratch, 2), (pool, 3)):
         b.bind_to_storage_buffer(unit)
     gl.set_uniform(prog, "hp_sm_n", n)
-    raster.run_compute(prog, n)
+    gl.run_compute(prog, n)
     ctx.memory_barrier()
     nodes = np.empty(total, np.uint32)
     pool.read_into(nodes, 4 * total)

@@ -29,7 +29,7 @@ def visibility(ctx, maps: ShadowMaps, light, P, is_hair: bool = True, size=None)
     maps.bind(prog, 0)
     gl.set_uniform(prog, "hp_probe_light", maps.index_of(light))
     gl.set_uniform(prog, "hp_probe_n", n)
-    raster.run_compute(prog, n)
+    gl.run_compute(prog, n)
     ctx.memory_barrier()
     out = np.frombuffer(dst.read(), np.float32).copy()
     for b in (src, dst, sizes):

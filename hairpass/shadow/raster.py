@@ -40,13 +40,6 @@ def compute_program(ctx, name: str, defines: dict | None = None):
     return program(ctx, key, compute=lambda c: glsl.compute(c, name, defines))
 
 
-def run_compute(prog, n: int, local: int = 64):
-    """Dispatch ``n`` invocations as a 2D grid of groups (one dimension holds at most 65535 groups)."""
-    groups = max((n + local - 1) // local, 1)
-    gx = min(groups, 32768)
-    prog.run(gx, (groups + gx - 1) // gx)
-
-
 def set_frame(prog, frame: LightFrame):
     """The uniforms of ``glsl/shadow_frame.glsl``."""
     gl.set_uniform(prog, "hp_sm_M", tuple(frame.M.T.reshape(-1)))
