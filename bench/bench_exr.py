@@ -67,22 +67,26 @@ def main():
     print(f"content box (the data window of crop = true): {x1 - x0}x{y1 - y0} of {FW}x{FH} = "
           f"{(x1 - x0) * (y1 - y0) / (FW * FH):.0%} of the pixels, found in {t_box:.3f} s (in the renderer's "
           f"{W}x{H} window)")
-    variants = [  # name, compression, half, OpenEXR global threads, crop
-        ("float ZIP, 1 thread (before)", "zip", False, 0, False),
-        ("float ZIP, threads, whole", "zip", False, exr.THREADS, False),
-        ("float ZIP, threads, crop (default)", "zip", False, exr.THREADS, box),
-        ("half ZIP, threads, crop", "zip", halves, exr.THREADS, box),
-        ("float ZSTD, threads, crop", "zstd", False, exr.THREADS, box),
-        ("float RLE, threads, crop", "rle", False, exr.THREADS, box),
-        ("half RLE, threads, crop", "rle", halves, exr.THREADS, box),
-        ("float none, threads, crop", "none", False, exr.THREADS, box),
+    D = -1   # OpenEXR's own ZIP level (4)
+    variants = [  # name, compression, half, OpenEXR global threads, crop, ZIP level
+        ("float ZIP, 1 thread (before)", "zip", False, 0, False, D),
+        ("float ZIP, threads, whole", "zip", False, exr.THREADS, False, D),
+        ("float ZIP 4, threads, crop", "zip", False, exr.THREADS, box, D),
+        (f"float ZIP {exr.ZIP_LEVEL}, threads, crop (default)", "zip", False, exr.THREADS, box, exr.ZIP_LEVEL),
+        (f"half ZIP {exr.ZIP_LEVEL}, threads, crop", "zip", halves, exr.THREADS, box, exr.ZIP_LEVEL),
+        ("float ZSTD, threads, crop", "zstd", False, exr.THREADS, box, D),
+        ("float RLE, threads, crop", "rle", False, exr.THREADS, box, D),
+        ("half RLE, threads, crop", "rle", halves, exr.THREADS, box, D),
+        ("float none, threads, crop", "none", False, exr.THREADS, box, D),
     ]
+    DEFAULT = variants[3][0]
     best = {v[0]: (1e9, 0, 0.0) for v in variants}
     exr.write(out / "warm.exr", layers, meta)   # the pool started, pages touched
     for _ in range(a.repeat):
-        for name, comp, half, threads, crop in variants:
+        for name, comp, half, threads, crop, level in variants:
             OpenEXR.set_global_thread_count(threads)
-            path = out / f"{name.replace(', ', '_').replace(' ', '_')}.exr"
+            exr.set_zip_level(level)
+            path = out / _file(name)
             t, c = time.perf_counter(), time.process_time()
             if crop is False:   # every pixel: the whole frame's layers
                 exr.write(path, whole, meta, compression=comp, half=half, crop=False)
@@ -92,17 +96,18 @@ def main():
             if dt < best[name][0]:
                 best[name] = (dt, path.stat().st_size, dc)
     OpenEXR.set_global_thread_count(exr.THREADS)
+    exr.set_zip_level(exr.ZIP_LEVEL)
     base = best[variants[0][0]][0]
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"\n{'write (best of %d)' % a.repeat:36s} {'wall s':>7s} {'vs before':>10s} {'CPU s':>7s} {'MB':>7s}")
+    print(f"\n{'write (best of %d)' % a.repeat:40s} {'wall s':>7s} {'vs before':>10s} {'CPU s':>7s} {'MB':>7s}")
     for name, *_ in variants:
         dt, size, dc = best[name]
-        print(f"{name:36s} {dt:7.3f} {base / dt:9.2f}x {dc:7.3f} {size / 1e6:7.1f}")
+        print(f"{name:40s} {dt:7.3f} {base / dt:9.2f}x {dc:7.3f} {size / 1e6:7.1f}")
 
     reads = {}
     for _ in range(a.repeat):
-        for name in ("float ZIP, threads, whole", "float ZIP, threads, crop (default)", "half ZIP, threads, crop"):
-            p = out / f"{name.replace(', ', '_').replace(' ', '_')}.exr"
+        for name in ("float ZIP, threads, whole", DEFAULT, variants[4][0]):
+            p = out / _file(name)
             t = time.perf_counter()
             back = exr.read(p)
             reads[name] = min(reads.get(name, 1e9), time.perf_counter() - t)
@@ -129,12 +134,16 @@ def main():
                 (o,) = w.drain()
                 assert o.ok, o.message
                 wrote.append(o.seconds)
-        same = (out / "wb0.exr").read_bytes() == (out / "float_ZIP_threads_crop_(default).exr").read_bytes()
+        same = (out / "wb0.exr").read_bytes() == (out / _file(DEFAULT)).read_bytes()
         print(f"write-behind (float ZIP, crop): the render loop is held {min(hand):.3f} s (copy into the shared block), "
               f"the writer process writes in {min(wrote):.3f} s; bytes identical to exr.write: {same}")
     for p in out.iterdir():
         p.unlink()
     out.rmdir()
+
+
+def _file(name: str) -> str:
+    return f"{name.replace(', ', '_').replace(' ', '_')}.exr"
 
 
 if __name__ == "__main__":

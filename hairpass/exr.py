@@ -13,6 +13,13 @@ whose size is 0 (everything on the calling thread) unless set, so :func:`write` 
 :data:`THREADS` once (``OpenEXR.set_global_thread_count``). On 2 cores that halves a 1080p ZIP write
 (bench/bench_exr.py).
 
+ZIP level: ZIP (and ZIPS) files are deflated at level :data:`ZIP_LEVEL` (1), not OpenEXR's default 4:
+on the passes (float data, byte-split and delta-predicted by the codec) it takes 17 % less CPU for
+files 0.2 % larger, and the file is the same ZIP any reader opens. The bindings have no argument for
+it; the library's C API has (``exr_set_default_zip_compression_level``, openexr_base.h), exported by
+the bindings' own module, so :func:`write` calls it once through ctypes (where the symbol is missing,
+the library's default stays and nothing else changes).
+
 Half: :func:`write` stores the channels named by ``half`` as 16-bit floats (a bool, or layer and
 channel names) and says so twice: in the channel list (exrheader prints ``16-bit floating-point``)
 and in the header attribute :data:`HALF_ATTR`, the comma-separated half channels. A channel chosen
@@ -22,6 +29,8 @@ log says so. Reading always returns float32.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import logging
 import os
 from dataclasses import dataclass, field
@@ -38,6 +47,10 @@ log = logging.getLogger("hairpass.exr")
 
 # OpenEXR's own default is one thread; (de)compressing ZIP scanlines in parallel halves a 1080p read
 THREADS = os.cpu_count() or 1
+
+# deflate level of ZIP/ZIPS writes (OpenEXR's default is 4): bench/bench_exr.py, 300k frame, 2 cores:
+# CPU 0.80 s against 0.97 s, 51.88 MB against 51.78 MB; levels 2-3 were no faster than 4
+ZIP_LEVEL = 1
 
 HALF_ATTR = "hairpassHalfChannels"   # header attribute: the channels stored as HALF, comma-separated
 HALF_MAX = 65504.0                   # the largest finite half
@@ -271,12 +284,49 @@ _threads_set = False
 
 
 def _use_threads(OpenEXR):
-    """Size OpenEXR's global thread pool once (File.write ignores its own num_threads)."""
+    """Size OpenEXR's global thread pool once (File.write ignores its own num_threads), and set the
+    ZIP level (:data:`ZIP_LEVEL`)."""
     global _threads_set
     if not _threads_set:
         if hasattr(OpenEXR, "set_global_thread_count") and OpenEXR.global_thread_count() < THREADS:
             OpenEXR.set_global_thread_count(THREADS)
+        set_zip_level(ZIP_LEVEL)
         _threads_set = True
+
+
+@functools.cache
+def _core():
+    """OpenEXR's C API in the bindings' module (ctypes), or None where it is not exported."""
+    try:
+        lib = ctypes.CDLL(OpenEXR.__file__)
+        for name, arg in (("exr_set_default_zip_compression_level", ctypes.c_int),
+                          ("exr_get_default_zip_compression_level", ctypes.POINTER(ctypes.c_int))):
+            f = getattr(lib, name)
+            f.argtypes, f.restype = [arg], None   # both void (openexr_base.h)
+        return lib
+    except (OSError, AttributeError, TypeError):
+        return None
+
+
+def set_zip_level(level: int) -> bool:
+    """Make ``level`` (1-9; -1 the library's default) the deflate level of every ZIP/ZIPS file this
+    process writes from now on; False where the library does not offer it (its default then stays)."""
+    lib = _core()
+    if lib is None:
+        return False
+    lib.exr_set_default_zip_compression_level(int(level))
+    return True
+
+
+def zip_level() -> int | None:
+    """The deflate level ZIP/ZIPS files are written at now (-1: the library's default), or None where
+    the library does not say."""
+    lib = _core()
+    if lib is None:
+        return None
+    v = ctypes.c_int(0)
+    lib.exr_get_default_zip_compression_level(ctypes.byref(v))
+    return v.value
 
 
 def _meta_value(v):

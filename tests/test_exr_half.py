@@ -86,6 +86,34 @@ def test_writes_use_openexrs_thread_pool(tmp_path):
     assert OpenEXR.global_thread_count() >= min(exr.THREADS, 2) or exr.THREADS == 1
 
 
+def test_zip_files_are_deflated_at_zip_level_and_read_back_exactly(tmp_path):
+    """The level reaches the writes (a level-9 file of the same pixels differs) and a level-1 file is
+    still the ZIP every reader decodes: OpenEXR, OpenImageIO and exrheader."""
+    import OpenImageIO as oiio
+
+    layers = frame_layers(5)
+    layers["depth"][:12] = 3.0   # some runs, where the levels differ most
+    fast, best = tmp_path / "fast.exr", tmp_path / "best.exr"
+    exr.write(fast, layers)
+    assert exr.zip_level() == exr.ZIP_LEVEL == 1
+    try:
+        assert exr.set_zip_level(9)
+        exr.write(best, layers)
+    finally:
+        exr.set_zip_level(exr.ZIP_LEVEL)
+    assert fast.read_bytes() != best.read_bytes()
+    a, b = exr.read(fast), exr.read(best)
+    for k, v in layers.items():
+        np.testing.assert_array_equal(a.layers[k], v, err_msg=k)
+        np.testing.assert_array_equal(b.layers[k], v, err_msg=k)
+    assert subprocess.run(["exrheader", str(fast)], capture_output=True).returncode == 0
+    inp = oiio.ImageInput.open(str(fast))
+    assert inp is not None, oiio.geterror()
+    names, pixels = list(inp.spec().channelnames), inp.read_image(format="float")
+    inp.close()
+    np.testing.assert_array_equal(pixels[..., names.index("depth.Z")], layers["depth"][..., 0])
+
+
 def test_exrheader_and_openimageio_read_a_half_frame(tmp_path):
     import OpenImageIO as oiio
 
