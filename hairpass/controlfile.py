@@ -29,6 +29,7 @@ holding each control hair once and the triangles as indices: ``format`` (``b"hai
 from __future__ import annotations
 
 import json
+import re
 import warnings
 from dataclasses import replace
 from pathlib import Path
@@ -335,7 +336,7 @@ class _Reader:
                 self.tri_area.append(attrs["restArea"])
             except KeyError as e:
                 raise self.err(f"<triangle> lacks the attribute {e} (needs id, density, restArea)") from None
-            extra = set(attrs) - {"id", "density", "restArea"}
+            extra = len(attrs) != 3 and set(attrs) - {"id", "density", "restArea"}   # 3 found: no other
             if extra:
                 raise self.err(f"<triangle> has unknown attribute(s) {sorted(extra)}")
             self.cur = []
@@ -441,6 +442,9 @@ def read_xml(path) -> ControlHairs:
         def reset(self):  # keep defusedxml's guards, put our lean handlers on the same expat parser
             super().reset()
             self._parser.StartElementHandler, self._parser.EndElementHandler = r.handlers()
+            # a control file's text between elements is only layout: not handed to Python at all (the
+            # SAX handler that received it did nothing with it, 3 calls a point)
+            self._parser.CharacterDataHandler = None
             r.parser = self._parser
 
     p = Parser(forbid_dtd=True, forbid_entities=True, forbid_external=True, bufsize=1 << 20)
@@ -519,12 +523,7 @@ def _assemble(r: _Reader, path) -> ControlHairs:
 def _order_points(r: _Reader, N: int, path) -> None:
     """Where the points have ids, put them (and the triangles' references to them) in id order."""
     if N and all(isinstance(k, str) for k in r.points):  # ids given: the points take their own indices
-        try:
-            ids = np.empty(N, np.int64)
-            for k, i in r.points.items():
-                ids[i] = strict_int(k)
-        except (ValueError, OverflowError):
-            raise InputError(f"<point id=\"{_cut(k)}\">: not an integer 0..{N - 1}", path, r.pt_line[i]) from None
+        ids = _point_ids(r, N, path)
         if not np.array_equal(np.sort(ids), np.arange(N)):
             bad = int(np.flatnonzero(np.sort(ids) != np.arange(N))[0])
             raise InputError(f"point ids must be 0..{N - 1}, each once; id {bad} is missing or out of range",
@@ -536,6 +535,23 @@ def _order_points(r: _Reader, N: int, path) -> None:
         r.tri_pts = ids[np.asarray(r.tri_pts, np.int64)].tolist()
     elif any(isinstance(k, str) for k in r.points):
         raise InputError("some <point>s have an id and some have none: give every point an id or none", path)
+
+
+def _point_ids(r: _Reader, N: int, path) -> np.ndarray:
+    """The points' ids (int64, in the order the points were first seen, which is their index)."""
+    keys = list(r.points)
+    if _INTS.fullmatch("\n".join(keys)):
+        try:
+            return np.array(list(map(int, keys)), dtype=np.int64)
+        except ValueError:
+            pass
+    ids = np.empty(N, np.int64)
+    for i, k in enumerate(keys):
+        try:
+            ids[i] = strict_int(k)
+        except (ValueError, OverflowError):
+            raise InputError(f"<point id=\"{_cut(k)}\">: not an integer 0..{N - 1}", path, r.pt_line[i]) from None
+    return ids
 
 
 def _triangle_columns(r: _Reader, T: int, path):
@@ -550,8 +566,18 @@ def _triangle_columns(r: _Reader, T: int, path):
     return tid, dens, area
 
 
+# a column of plain decimal integers of at most 18 digits (within int64), one a line: the whole column
+# checked by one match, where strict_int took a regex match a value
+_INTS = re.compile(r"[-+]?[0-9]{1,18}(?:\n[-+]?[0-9]{1,18})*", re.ASCII)
+
+
 def _int_column(texts: list[str], lines: list[int], path, what: str) -> np.ndarray:
     """(n,) int64 of decimal integer attributes; a bad or out-of-range one named with its line."""
+    if _INTS.fullmatch("\n".join(texts)):
+        try:   # a value holding a line break of its own passes the match but not int()
+            return np.array(list(map(int, texts)), dtype=np.int64)
+        except ValueError:
+            pass
     for i, t in enumerate(texts):
         try:
             v = strict_int(t)

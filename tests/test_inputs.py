@@ -178,6 +178,9 @@ def xml(tmp_path):
     (b'vertex="0"', b'vertex="99999999999999999999"', "out of the 64-bit"),
     (b'<triangle id="0"', b'<triangle id="1' + b"0" * 30 + b'"', "out of the 64-bit"),
     (b'<point id="1" ', b'<point id="99999999999999999999" ', "not an integer"),
+    (b'<point id="1" ', b'<point id="1_0" ', "not an integer"),      # Python's int() takes it
+    (b'vertex="0"', b'vertex="0&#10;1"', "not an integer"),         # a line break inside one value
+    (b'<triangle id="0"', b'<triangle id=" 0"', "not an integer"),
     (b'density="50.0"', b'density="3e38"', "would grow"),
 ])
 def test_control_file_odd_text_is_refused(xml, small_limits, old, new, says):
