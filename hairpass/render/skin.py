@@ -179,8 +179,7 @@ def render_skin(ctx, inputs: SkinInputs) -> dict:
         if inputs.next_P is not None:
             out[MOTION] = render_motion(ctx, mesh, inputs.next_P, inputs.view, objects, box)
         if samples > 1:
-            x, y, w, h = box
-            _outline(out, _coverage(ctx, inputs.view.resolution, cover_vao, samples, objects)[y:y + h, x:x + w])
+            _outline(out, _coverage(ctx, inputs.view.resolution, cover_vao, samples, objects, box))
     finally:
         gl.park(ctx)
         for obj in reversed(objects):
@@ -241,28 +240,35 @@ def _cover_vao(ctx, inputs: SkinInputs, vbo, objects: list):
     return vao
 
 
-def _coverage(ctx, size, vao, samples: int, objects: list) -> np.ndarray:
-    """(H, W) float32 the skin's coverage of each pixel (GL orientation): ``samples`` samples a pixel,
-    box-averaged, drawn in bands of rows within ``MSAA_BUDGET`` (``vao``: :func:`_cover_vao`)."""
+def _coverage(ctx, size, vao, samples: int, objects: list, box=None) -> np.ndarray:
+    """(h, w) float32 the skin's coverage of each pixel of ``box`` (x, y, w, h GL pixels; default the
+    frame of ``size``), GL orientation: ``samples`` samples a pixel, box-averaged, drawn in bands of
+    rows within ``MSAA_BUDGET`` (``vao``: :func:`_cover_vao`). The targets are the frame's width; the
+    clear, the draw, the resolve and the read are scissored to the box (the pixels outside it are never
+    looked at)."""
     W, H = size
-    rows = band_rows(W, H, samples)
+    bx, by, bw, bh = box if box is not None else (0, 0, W, H)
+    rows = band_rows(W, bh, samples)
     ms = ctx.renderbuffer((W, rows), 1, samples=samples, dtype="f4")
     fbo = ctx.framebuffer(color_attachments=[ms])
     tex = ctx.texture((W, rows), 1, dtype="f4")
     resolved = ctx.framebuffer(color_attachments=[tex])
     objects += [fbo, resolved, ms, tex]
     ctx.disable(moderngl.DEPTH_TEST)
-    cover = np.zeros((H, W), np.float32)
+    cover = np.zeros((bh, bw), np.float32)
     try:
-        for y0 in range(0, H, rows):
-            n = min(rows, H - y0)
+        for y0 in range(by, by + bh, rows):
+            n = min(rows, by + bh - y0)
+            part = (bx, 0, bw, n)   # the band's part of the box, in the band's rows
             fbo.use()
             fbo.viewport = (0, -y0, W, H)
-            fbo.clear(0.0, 0.0, 0.0, 0.0)
+            fbo.scissor = resolved.scissor = part
+            fbo.clear(0.0, 0.0, 0.0, 0.0, viewport=part)
             vao.render(moderngl.TRIANGLES)
-            ctx.copy_framebuffer(resolved, fbo)
-            cover[y0:y0 + n] = np.frombuffer(tex.read(), np.float32).reshape(rows, W)[:n]
+            ctx.copy_framebuffer(resolved, fbo)   # the blit is scissored too
+            resolved.read_into(cover[y0 - by:y0 - by + n], viewport=part, components=1, dtype="f4")
     finally:
+        fbo.scissor = resolved.scissor = None
         ctx.enable(moderngl.DEPTH_TEST)
     return cover
 
