@@ -35,7 +35,7 @@ from ..model import Hairs, Mesh
 from ..scene import RenderSettings, Scene
 from ..scene.render import half_channels
 from . import camera as camera_mod
-from . import oit, passes, ribbons, sources
+from . import holdout, oit, passes, ribbons, sources
 from .camera import View
 from .skin import SkinInputs, render_skin, screen_box
 from .uniforms import ShadingInputs, ShadingMaps, load_maps
@@ -364,7 +364,10 @@ def draw_hair(ctx, p: FramePlan, objs: FrameObjects) -> tuple[np.ndarray, oit.Ti
     objs.hair.use(HAIR_UNIT)
     rib.set_view(p.view, HAIR_UNIT)
     rib.hold_out(objs.depth)
-    if p.culled:
+    hide = behind_skin(p, objs.depth)
+    if hide is not None:   # left out of every tile: each could only make fragments the skin holds out
+        rib.cull_with(np.where(hide[:, None], np.float32([1.0, 1.0, -1.0, -1.0]), p.bounds))
+    elif p.culled:
         rib.cull_with(p.bounds)
     gl.set_uniform(res.program, "hp_hairs", HAIR_UNIT)
     gl.set_uniform(res.program, "hp_min_transmittance", float(p.settings.min_transmittance))
@@ -385,7 +388,20 @@ def draw_hair(ctx, p: FramePlan, objs: FrameObjects) -> tuple[np.ndarray, oit.Ti
     out = oit.render_tiles(ctx, fbo, rib, objs.lists, res, len(p.hairs), p.resolution, list(p.tiles),
                            p.settings.chunk, p.box)
     fbo.depth_mask = True
+    out[1].held_out = 0 if hide is None else int(hide.sum())
     return out
+
+
+def behind_skin(p: FramePlan, depth) -> np.ndarray | None:
+    """Which hairs lie wholly behind the skin the skin pass left in ``depth`` (:mod:`.holdout`), or None
+    where the frame has no skin or none does."""
+    if p.skin is None or not len(p.hairs):
+        return None
+    W, H = p.resolution
+    skin = np.frombuffer(depth.read(), np.float32).reshape(H, W)
+    hide = holdout.hidden(p.hairs.P, p.hairs.width, p.bounds, p.view, skin, p.settings.depth_bias,
+                          p.settings.min_width)
+    return hide if hide.any() else None
 
 
 def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=None, scale: int = 1,
@@ -434,7 +450,8 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
                      hair_s=times[1],
                      total_s=t_hair - t0, tiles=tstats.tiles,
                      tiles_redone=tstats.redone, fragments=tstats.fragments,
-                     max_tile_fragments=tstats.max_fragments, estimated_fragments=p.estimate.total,
+                     max_tile_fragments=tstats.max_fragments, held_out=tstats.held_out,
+                     estimated_fragments=p.estimate.total,
                      capacity=p.capacity, renderer=renderer)
     log.info("%s: %d hairs, %d tiles (%d redone), %d fragments, %.2f s (%s)",
              "still" if frame is None else f"frame {frame}", len(p.hairs),

@@ -53,6 +53,7 @@ class TileStats:
     redone: int = 0       # tiles rendered again after an overflow
     fragments: int = 0    # fragments appended in the tiles resolved
     max_fragments: int = 0
+    held_out: int = 0     # hairs left out of every tile, wholly behind the skin (hairpass.render.holdout)
 
 
 def plan_tiles(W: int, H: int, max_pixels: int, max_side: int = 0) -> list[tuple[int, int, int, int]]:
