@@ -7,7 +7,7 @@ import pytest
 
 from hairpass.model import Hairs, Mesh
 from hairpass.render import frame as frame_mod
-from hairpass.render import holdout, render_frame
+from hairpass.render import holdout, oit, render_frame
 from hairpass.render.camera import make_view
 from hairpass.render.ribbons import footprint
 
@@ -34,6 +34,7 @@ def without_cull(monkeypatch):
 @pytest.mark.parametrize("rasteriser", ["compute", "gl"])
 def test_the_picture_is_the_same_without_the_hairs_behind_the_skin(gl, geometry, monkeypatch, rasteriser):
     hairs, skin = geometry
+    monkeypatch.setattr(oit, "MIN_POOL", 1024)   # the pool as the estimate sizes it, not the floor of 64k
     st_cull, st_all = {}, {}
     culled = render_frame(scene(rasteriser), ctx=gl, hairs=hairs, skin=skin, stats=st_cull)
     with monkeypatch.context() as m:
@@ -42,6 +43,8 @@ def test_the_picture_is_the_same_without_the_hairs_behind_the_skin(gl, geometry,
     assert st_all["held_out"] == 0
     assert st_cull["held_out"] > 0.2 * len(hairs)   # much of the far side of the sphere, from the camera
     assert st_cull["fragments"] == st_all["fragments"]
+    # the pool is made for the hairs left (each page is touched as it is made), and they fit it
+    assert st_cull["capacity"] < st_all["capacity"] and st_cull["tiles_redone"] == 0
     for k in every.layers:
         np.testing.assert_array_equal(culled.layers[k], every.layers[k], err_msg=k)
 

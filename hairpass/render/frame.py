@@ -304,7 +304,6 @@ def allocate(ctx, p: FramePlan, shadow_cache=None):
                                              p.max_tile, shadowed=objs.shadows.shadowed(),
                                              map_flags=objs.maps.flags, opaque=p.opaque,
                                              footprint=settings.shadow_footprint, extra=group_defines(p)))
-        objs.keep("lists", oit.FragmentLists(ctx, p.max_tile, p.capacity))
         objs.keep("fbo", ctx.framebuffer(depth_attachment=objs.depth))
         objs.setup_s = time.perf_counter() - t0 - objs.shadow_s
         yield objs
@@ -365,10 +364,16 @@ def draw_hair(ctx, p: FramePlan, objs: FrameObjects) -> tuple[np.ndarray, oit.Ti
     rib.set_view(p.view, HAIR_UNIT)
     rib.hold_out(objs.depth)
     hide = behind_skin(p, objs.depth)
+    capacity = p.capacity
     if hide is not None:   # left out of every tile: each could only make fragments the skin holds out
         rib.cull_with(np.where(hide[:, None], np.float32([1.0, 1.0, -1.0, -1.0]), p.bounds))
+        # the pool for the fullest tile of the hairs left, not of every hair (each of its pages is
+        # touched as it is made: the 300k frame's 134 MB took 0.1 s)
+        kept = p.estimate.without(hide)
+        capacity = oit.pool_for(p.capacity, max(kept.within(t) for t in p.tiles))
     elif p.culled:
         rib.cull_with(p.bounds)
+    objs.keep("lists", oit.FragmentLists(ctx, p.max_tile, capacity))
     gl.set_uniform(res.program, "hp_hairs", HAIR_UNIT)
     gl.set_uniform(res.program, "hp_min_transmittance", float(p.settings.min_transmittance))
     gl.set_uniform(res.program, "hp_pixel_angle", 1.0 / float(p.view.focal_px))
@@ -389,6 +394,7 @@ def draw_hair(ctx, p: FramePlan, objs: FrameObjects) -> tuple[np.ndarray, oit.Ti
                            p.settings.chunk, p.box)
     fbo.depth_mask = True
     out[1].held_out = 0 if hide is None else int(hide.sum())
+    out[1].capacity = capacity
     return out
 
 
@@ -452,7 +458,7 @@ def render_frame(scene, frame=None, ctx=None, *, hairs=None, skin=None, window=N
                      tiles_redone=tstats.redone, fragments=tstats.fragments,
                      max_tile_fragments=tstats.max_fragments, held_out=tstats.held_out,
                      estimated_fragments=p.estimate.total,
-                     capacity=p.capacity, renderer=renderer)
+                     capacity=tstats.capacity or p.capacity, renderer=renderer)
     log.info("%s: %d hairs, %d tiles (%d redone), %d fragments, %.2f s (%s)",
              "still" if frame is None else f"frame {frame}", len(p.hairs),
              tstats.tiles, tstats.redone, tstats.fragments, t_hair - t0, renderer)
@@ -553,6 +559,8 @@ def _render_blurred(ctx, scene, frame, hairs, skin, *, window, scale, settings, 
         stats.redone += ts.redone
         stats.fragments += ts.fragments
         stats.max_fragments = max(stats.max_fragments, ts.max_fragments)
+        stats.held_out = max(stats.held_out, ts.held_out)
+        stats.capacity = max(stats.capacity, ts.capacity)
     n = settings.motion_samples
     hair_out = (acc / n).astype(np.float32)
     hair_out[..., passes.HAIR["depth"][0]] = depth

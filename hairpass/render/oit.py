@@ -54,6 +54,7 @@ class TileStats:
     fragments: int = 0    # fragments appended in the tiles resolved
     max_fragments: int = 0
     held_out: int = 0     # hairs left out of every tile, wholly behind the skin (hairpass.render.holdout)
+    capacity: int = 0     # fragments the tiles' pool held
 
 
 def plan_tiles(W: int, H: int, max_pixels: int, max_side: int = 0) -> list[tuple[int, int, int, int]]:
@@ -90,6 +91,11 @@ class FragmentEstimate:
         self.sat = np.zeros((ny + 1, nx + 1))
         self.sat[1:, 1:] = grid.cumsum(0).cumsum(1)
         self.total = float(self.sat[-1, -1])
+        self.size, self.bounds, self.frags = (W, H), bounds, frags
+
+    def without(self, drop: np.ndarray) -> "FragmentEstimate":
+        """The estimate with the hairs ``drop`` (a bool per hair) making none."""
+        return FragmentEstimate(*self.size, self.bounds, np.where(drop, np.float32(0), self.frags), self.cell)
 
     def below(self, x, y):
         """Estimated fragments in [0, x) x [0, y) (pixels; arrays broadcast)."""
