@@ -75,17 +75,17 @@ def test_the_hairs_left_out_drawn_alone_leave_no_fragment(gl, geometry, monkeypa
         assert (st["fragments"] == 0) == none
 
 
-def wall():
-    """A square facing the camera at z = 0, filling the picture: the skin's depth is the same everywhere,
-    so the bound's max over a hair's bounds is exactly the depth there."""
-    P = np.array([[-3, -3, 0], [3, -3, 0], [3, 3, 0], [-3, 3, 0]], np.float32)
+def wall(top=3.0):
+    """A square facing the camera at z = 0, filling the picture (up to y = ``top``): the skin's depth is
+    the same everywhere it is, so the bound's max over a hair's bounds is exactly the depth there."""
+    P = np.array([[-3, -3, 0], [3, -3, 0], [3, top, 0], [-3, top, 0]], np.float32)
     return Mesh(P=P, N=np.tile(np.float32([0, 0, 1]), (4, 1)), triangles=np.array([[0, 1, 2], [0, 2, 3]], np.int32),
                 uv=np.zeros((2, 3, 2), np.float32))
 
 
-def line(z0, z1, width):
-    P = np.array([[[-0.1, 0.05, z0], [-0.03, 0.05, z0 + (z1 - z0) / 3], [0.03, 0.05, z0 + 2 * (z1 - z0) / 3],
-                   [0.1, 0.05, z1]]], np.float32)
+def line(z0, z1, width, y=0.05):
+    P = np.array([[[-0.1, y, z0], [-0.03, y, z0 + (z1 - z0) / 3], [0.03, y, z0 + 2 * (z1 - z0) / 3],
+                   [0.1, y, z1]]], np.float32)
     return Hairs.from_arrays(P, width=[width, width])
 
 
@@ -110,3 +110,13 @@ def test_no_skin_or_no_depth_leaves_nothing_out():
     assert not holdout.hidden(hairs.P, hairs.width, bounds, view, empty, 0.5, 1.0).any()
     near = np.zeros(RES[::-1], np.float32)   # the skin at the near plane everywhere: everything behind it
     assert holdout.hidden(hairs.P, hairs.width, bounds, view, near, 0.5, 1.0).all()
+
+
+@pytest.mark.parametrize("y, hidden", [(0.15, False), (-0.6, True)])
+def test_only_the_skin_where_the_hair_is_counts(gl, y, hidden):
+    """A wall over the lower half of the picture only: the hair behind it there is left out, the same
+    hair above it (where there is no skin) is drawn — the skin's depth read the right way up."""
+    st = {}
+    render_frame(scene(), ctx=gl, hairs=line(-0.1, -0.1, 0.002, y), skin=wall(top=0.0), stats=st)
+    assert st["held_out"] == int(hidden)
+    assert (st["fragments"] == 0) == hidden
