@@ -165,10 +165,10 @@ def test_outline_premultiplies_the_inner_half_and_fills_the_outer_from_its_neigh
 def test_bands_and_light_groups_give_the_one_band_picture(gl, monkeypatch):
     sc = make_scene(lights=9, res=(64, 48))   # two light groups (7 + 2)
     m = sphere((0.05, 0.0, 0.0), 0.6, 24, 12)
-    # the coverage pass: an R32F sample a pixel, 4 samples: 1080p in one band of 31.6 MiB
+    # the coverage pass: an 8-bit sample a pixel, 4 samples: 1080p in one band of 7.9 MiB
     assert skin_mod.band_rows(1920, 1080, 4) == 1080
     whole = render(sc, m, 4, ctx=gl)
-    monkeypatch.setattr(skin_mod, "MSAA_BUDGET", 64 * 4 * 4 * 7)   # 7 rows a band: 7 bands
+    monkeypatch.setattr(skin_mod, "MSAA_BUDGET", 64 * 4 * skin_mod.COVER_BYTES * 7)   # 7 rows a band: 7 bands
     assert skin_mod.band_rows(64, 48, 4) == 7
     banded = render(sc, m, 4, ctx=gl)
     assert set(whole) == set(banded)

@@ -95,10 +95,14 @@ def usable_samples(ctx, asked: int) -> int:
     return got
 
 
+COVER_BYTES = 1   # a coverage sample: 8-bit unorm (0 or 1); the box resolve of n of them is k/n to within
+                  # 0.5/255, and round(n x) gives k back exactly (any n here, 32 at most): the float target's value, a quarter of its memory
+
+
 def band_rows(W: int, H: int, samples: int, budget: int | None = None) -> int:
-    """Rows of one band of the coverage pass: an R32F sample each, within ``budget`` bytes (default
-    ``MSAA_BUDGET``)."""
-    per_row = W * samples * 4
+    """Rows of one band of the coverage pass: a :data:`COVER_BYTES` sample each, within ``budget``
+    bytes (default ``MSAA_BUDGET``)."""
+    per_row = W * samples * COVER_BYTES
     return max(1, min(H, (MSAA_BUDGET if budget is None else budget) // per_row))
 
 
@@ -249,13 +253,13 @@ def _coverage(ctx, size, vao, samples: int, objects: list, box=None) -> np.ndarr
     W, H = size
     bx, by, bw, bh = box if box is not None else (0, 0, W, H)
     rows = band_rows(W, bh, samples)
-    ms = ctx.renderbuffer((W, rows), 1, samples=samples, dtype="f4")
+    ms = ctx.renderbuffer((W, rows), 1, samples=samples, dtype="f1")
     fbo = ctx.framebuffer(color_attachments=[ms])
-    tex = ctx.texture((W, rows), 1, dtype="f4")
+    tex = ctx.texture((W, rows), 1, dtype="f1")
     resolved = ctx.framebuffer(color_attachments=[tex])
     objects += [fbo, resolved, ms, tex]
     ctx.disable(moderngl.DEPTH_TEST)
-    cover = np.zeros((bh, bw), np.float32)
+    cover = np.zeros((bh, bw), np.uint8)   # the resolve's 8-bit k/n
     try:
         for y0 in range(by, by + bh, rows):
             n = min(rows, by + bh - y0)
@@ -266,11 +270,12 @@ def _coverage(ctx, size, vao, samples: int, objects: list, box=None) -> np.ndarr
             fbo.clear(0.0, 0.0, 0.0, 0.0, viewport=part)
             vao.render(moderngl.TRIANGLES)
             ctx.copy_framebuffer(resolved, fbo)   # the blit is scissored too
-            resolved.read_into(cover[y0 - by:y0 - by + n], viewport=part, components=1, dtype="f4")
+            resolved.read_into(cover[y0 - by:y0 - by + n], viewport=part, components=1, dtype="f1")
     finally:
         fbo.scissor = resolved.scissor = None
         ctx.enable(moderngl.DEPTH_TEST)
-    return cover
+    # k covered samples of n: k/n, as a float target's resolve holds it (n a power of two: exact)
+    return (np.rint(cover * (samples / 255.0)) / samples).astype(np.float32)
 
 
 def _outline(out: dict, cover: np.ndarray) -> None:
