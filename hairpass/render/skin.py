@@ -3,9 +3,10 @@
 
 At one sample a pixel (``[render] skin_samples = 1``) the layers and the holdout depth are one pass.
 With n > 1 that pass stays as it is (the depth the hair is held out against, the shading at every
-pixel centre) and a second pass measures only coverage: the mesh drawn into an n-sample R32F target
+pixel centre) and a second pass measures only coverage: the mesh drawn into an n-sample 8-bit target
 that every covered sample sets to 1 (``glsl/render_skin_cover.frag.glsl``: no lighting, no shadow
-lookups, no depth), resolved by the driver's box average. Only the pixels of the skin's outline change:
+lookups, no depth), resolved by the driver's box average (k/n, read back exactly: :data:`COVER_BYTES`).
+Only the pixels of the skin's outline change:
 
 * covered at the centre by the one-sample pass and only partly by the samples: its colours x the
   coverage (premultiplied), the shadow as it is;
