@@ -21,8 +21,9 @@ this uses):
 
 The hair is left out where that depth is beyond the most the skin's depth reaches over its bounds
 (:func:`hairpass.shadow.cull.rect_max`) by more than :data:`EPS` (float32 rounding on the GPU is
-~1e-7 there, a 24-bit depth step 6e-8): each hair left out could only have made fragments the holdout drops, so the lists, and
-every pixel, are the same (tested: the 300k frame's layers bit for bit).
+~1e-7 there, a 24-bit depth step 6e-8): each hair left out could only have made fragments the holdout
+drops, so the lists, and every pixel, are the same (``tests/test_render_holdout.py``; the benchmark's
+300k frame compared layer for layer too).
 """
 
 from __future__ import annotations
