@@ -540,11 +540,9 @@ def _order_points(r: _Reader, N: int, path) -> None:
 def _point_ids(r: _Reader, N: int, path) -> np.ndarray:
     """The points' ids (int64, in the order the points were first seen, which is their index)."""
     keys = list(r.points)
-    if _INTS.fullmatch("\n".join(keys)):
-        try:
-            return np.array(list(map(int, keys)), dtype=np.int64)
-        except ValueError:
-            pass
+    ids = _plain_ints(keys)
+    if ids is not None:
+        return ids
     ids = np.empty(N, np.int64)
     for i, k in enumerate(keys):
         try:
@@ -571,13 +569,22 @@ def _triangle_columns(r: _Reader, T: int, path):
 _INTS = re.compile(r"[-+]?[0-9]{1,18}(?:\n[-+]?[0-9]{1,18})*", re.ASCII)
 
 
-def _int_column(texts: list[str], lines: list[int], path, what: str) -> np.ndarray:
-    """(n,) int64 of decimal integer attributes; a bad or out-of-range one named with its line."""
+def _plain_ints(texts: list[str]) -> np.ndarray | None:
+    """(n,) int64 of ``texts`` where every one is a plain decimal integer within :data:`_INTS`'s 18
+    digits, else None (the caller's per-value path then names the bad one)."""
     if _INTS.fullmatch("\n".join(texts)):
         try:   # a value holding a line break of its own passes the match but not int()
             return np.array(list(map(int, texts)), dtype=np.int64)
         except ValueError:
             pass
+    return None
+
+
+def _int_column(texts: list[str], lines: list[int], path, what: str) -> np.ndarray:
+    """(n,) int64 of decimal integer attributes; a bad or out-of-range one named with its line."""
+    ints = _plain_ints(texts)
+    if ints is not None:
+        return ints
     for i, t in enumerate(texts):
         try:
             v = strict_int(t)

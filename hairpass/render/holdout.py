@@ -68,8 +68,7 @@ def _hidden(P, width, bounds, view, M, A, B, levels, size, depth_bias, min_width
     px, py = (float(v) for v in view.principal_px)
     P = np.asarray(P, np.float64)
     w = P[..., 0] * M[3, 0] + P[..., 1] * M[3, 1] + P[..., 2] * M[3, 2] + M[3, 3]   # (n, 4) clip w
-    w_lo = np.minimum(np.minimum(w[:, 0], w[:, 1]), np.minimum(w[:, 2], w[:, 3]))
-    w_hi = np.maximum(np.maximum(w[:, 0], w[:, 1]), np.maximum(w[:, 2], w[:, 3]))
+    w_lo, w_hi = cull.min4(w), cull.max4(w)
     b = np.asarray(bounds, np.float64)
     dx = np.maximum(np.abs(b[:, 0] - px), np.abs(b[:, 2] - px))
     dy = np.maximum(np.abs(b[:, 1] - py), np.abs(b[:, 3] - py))

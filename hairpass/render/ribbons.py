@@ -25,6 +25,7 @@ from .. import glsl, parallel
 from ..errors import RenderError
 from ..model import Hairs
 from ..shading import per_hair
+from ..shadow.cull import max4, min4
 from ..gl import max_texture_size, run_compute, set_uniform
 from . import subsamples
 
@@ -177,10 +178,10 @@ def footprint(hairs: Hairs, view, min_width: float, chunk: int = 262144) -> tupl
         b = bounds[lo:lo + chunk]
         # the 4 points' extremes and the 3 sides' sum written out: numpy's reductions along a row of 4 cost
         # 10x an elementwise op (3M hairs: 0.75 s); min and max are exact, the sum in numpy's order
-        b[:, 0] = _min4(sx - pad)
-        b[:, 1] = _min4(sy - pad)
-        b[:, 2] = _max4(sx + pad)
-        b[:, 3] = _max4(sy + pad)
+        b[:, 0] = min4(sx - pad)
+        b[:, 1] = min4(sy - pad)
+        b[:, 2] = max4(sx + pad)
+        b[:, 3] = max4(sy + pad)
         b[~ok] = (1.0, 1.0, -1.0, -1.0)
         side = np.hypot(sx[:, 1:] - sx[:, :-1], sy[:, 1:] - sy[:, :-1])
         length = (side[:, 0] + side[:, 1]) + side[:, 2]
@@ -188,14 +189,6 @@ def footprint(hairs: Hairs, view, min_width: float, chunk: int = 262144) -> tupl
                        + np.maximum(width[:, 1] * view.focal_px * inv[:, 3], min_width))
         frags[lo:lo + chunk] = np.where(ok, (length + 2 * MEAN_REACH) * (drawn + 2 * MEAN_REACH), 0.0)
     return bounds, frags
-
-
-def _min4(a):
-    return np.minimum(np.minimum(a[:, 0], a[:, 1]), np.minimum(a[:, 2], a[:, 3]))
-
-
-def _max4(a):
-    return np.maximum(np.maximum(a[:, 0], a[:, 1]), np.maximum(a[:, 2], a[:, 3]))
 
 
 def screen_bounds(hairs: Hairs, view, min_width: float, chunk: int = 262144) -> np.ndarray:

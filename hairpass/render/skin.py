@@ -96,8 +96,9 @@ def usable_samples(ctx, asked: int) -> int:
     return got
 
 
-COVER_BYTES = 1   # a coverage sample: 8-bit unorm (0 or 1); the box resolve of n of them is k/n to within
-                  # 0.5/255, and round(n x) gives k back exactly (any n here, 32 at most): the float target's value, a quarter of its memory
+# a coverage sample: 8-bit unorm (0 or 1); the box resolve of n of them is k/n to within 0.5/255, and
+# round(n x) gives k back exactly (any n here, 32 at most): the float target's value, a quarter of its memory
+COVER_BYTES = 1
 
 
 def band_rows(W: int, H: int, samples: int, budget: int | None = None) -> int:

@@ -65,11 +65,14 @@ def rect_max(levels: list[np.ndarray], x0, y0, x1, y1) -> np.ndarray:
     return out
 
 
-def _min4(a):
+def min4(a):
+    """The least of each row of an (n, 4) array, elementwise (numpy's reduction along a row of 4 costs
+    10x an elementwise op); exact."""
     return np.minimum(np.minimum(a[:, 0], a[:, 1]), np.minimum(a[:, 2], a[:, 3]))
 
 
-def _max4(a):
+def max4(a):
+    """The largest of each row of an (n, 4) array, as :func:`min4`."""
     return np.maximum(np.maximum(a[:, 0], a[:, 1]), np.maximum(a[:, 2], a[:, 3]))
 
 
@@ -103,19 +106,19 @@ def _kept(inst: np.ndarray, frame: LightFrame, levels: list[np.ndarray], margin:
     C = np.asarray(inst[:, :12], np.float64) @ B
     C += np.repeat(frame.M[:, 3], 4)
     x, y, z, w = C[:, 0:4], C[:, 4:8], C[:, 8:12], C[:, 12:16]
-    front = _min4(w) > 1e-5                 # behind or at a spot light: drawn as it is
+    front = min4(w) > 1e-5                 # behind or at a spot light: drawn as it is
     if frame.kind != "distant":
         ws = np.where(w > 1e-5, w, 1.0)
         x, y = x / ws, y / ws
     half_res = 0.5 * res
-    zlo, zhi = _min4(z), _max4(z)
+    zlo, zhi = min4(z), max4(z)
     texel = np.minimum(frame.texel(zlo), frame.texel(zhi))
     wide = np.maximum(inst[:, 12], inst[:, 13])
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         half = 0.5 * np.maximum(np.where(texel > 0, wide / texel, np.inf), raster.MIN_WIDTH)
         extent = half + (raster.DILATE * np.sqrt(2.0) + 1.0)
-        lo_x, hi_x = (_min4(x) + 1) * half_res - extent, (_max4(x) + 1) * half_res + extent
-        lo_y, hi_y = (_min4(y) + 1) * half_res - extent, (_max4(y) + 1) * half_res + extent
+        lo_x, hi_x = (min4(x) + 1) * half_res - extent, (max4(x) + 1) * half_res + extent
+        lo_y, hi_y = (min4(y) + 1) * half_res - extent, (max4(y) + 1) * half_res + extent
         finite = front & np.isfinite(lo_x + hi_x + lo_y + hi_y)
         inside = finite & (hi_x >= 0) & (lo_x < res) & (hi_y >= 0) & (lo_y < res)
     keep = ~finite   # anything we cannot bound is drawn
