@@ -151,7 +151,6 @@ def estimate_fragments(inst: np.ndarray, frame: LightFrame, skin_depth: np.ndarr
     if step > 1:
         sample = inst[::step]
         return int(round(estimate_fragments(sample, frame, skin_depth, margin) * len(inst) / len(sample)))
-    res = frame.resolution
     # each hair's guess on its own core's part, summed over the whole array at once (the same sum)
     each = parallel.map_parts(len(inst), lambda lo, hi: _fragments(inst[lo:hi], frame, skin_depth, margin),
                               min_part=CHUNK // 4)
