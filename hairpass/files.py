@@ -179,6 +179,12 @@ def has_pattern(pattern) -> bool:
     return bool(_HASHES.search(s)) or bool(re.search(r"%0?\d*d", s))
 
 
+def frame_file(pattern, frame):
+    """An input's file for ``frame``: ``pattern`` with the frame put in; a plain name serves every frame
+    (a still skin, one cache file)."""
+    return frame_path(pattern, frame if has_pattern(pattern) else None)
+
+
 def parse_frames(spec: str) -> list[int]:
     """``1-24``, ``1-24x2``, ``7``, ``1,5,9`` (and mixtures, ``1-3,10``) → sorted unique frames."""
     frames: set[int] = set()

@@ -1,6 +1,7 @@
 """Start-up: the command line imports only the subcommand it runs (``hairpass render`` loads what a
 render needs — its stages, imported at the top of their modules — and never the compositor, scikit-image,
-colour-science, Dask or USD), and ``--stats`` records where a render's time went."""
+colour-science, Dask or USD; the renderer itself, GL and all, only once the scene is read and its control
+files are being read ahead), and ``--stats`` records where a render's time went."""
 
 import json
 import subprocess
@@ -16,7 +17,8 @@ try:
 except SystemExit:   # no subcommand: argparse's usage error, after building the parser
     pass
 print(",".join(sorted(m for m in ("comp", "comp.batch", "skimage", "colour", "dask", "distributed", "pxr",
-                                  "hairpass.shots.cli", "hairpass.review") if m in sys.modules)))
+                                  "hairpass.shots.cli", "hairpass.review", "moderngl", "hairpass.gl",
+                                  "hairpass.render") if m in sys.modules)))
 """
 
 

@@ -186,11 +186,11 @@ def plan(ctx, scene: Scene, frame=None, *, hairs=None, skin=None, window=None, s
     settings = settings or scene.render
     loader = loader or sources.load_groups
     t0 = time.perf_counter()
+    if skin is None:   # first: the hair's control file may still be on its way (hairpass.readahead)
+        skin = sources.load_skin(scene, frame)
     if hairs is None:
         hairs = loader(scene, frame)
     hairs, group = gather(scene, hairs)
-    if skin is None:
-        skin = sources.load_skin(scene, frame)
     if passes.MOTION in settings.layers and next_P is None:
         next_P = next_frame_points(scene, frame, hairs, loader)
     if passes.MOTION in settings.layers and skin_next is None:

@@ -9,19 +9,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import controlfile, curves, obj, rib
-from ..files import frame_path, has_pattern
+from .. import curves, obj, readahead, rib
+from ..files import frame_file, has_pattern
 from ..interpolate import InterpolateOptions, expected_count, interpolate
 from ..model import Hairs, Mesh
 from ..errors import InputError
 from ..scene import Hair
 
 log = logging.getLogger("hairpass.render")
-
-
-def frame_file(pattern, frame):
-    """``pattern`` for ``frame``; a plain name serves every frame (a still skin, one cache file)."""
-    return frame_path(pattern, frame if has_pattern(pattern) else None)
 
 
 def load_hairs(scene, frame=None) -> Hairs:
@@ -50,7 +45,7 @@ def load_hair(hair: Hair, frame=None, camera=None) -> Hairs:
     parts = []
     if hair.control:
         path = frame_file(hair.control, frame)
-        ch = controlfile.read(path)
+        ch = readahead.read_control(path)   # the read-ahead's, where it read this file
         _note_rest_normals(ch, path)
         if hair.lod_hairs_per_pixel is not None and camera is None:
             raise InputError(f"{hair._where()} lod_hairs_per_pixel needs the scene's camera to see the hair")

@@ -15,16 +15,30 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 
+from .. import readahead
 from ..errors import InputError, RenderError
+from ..files import frame_file, frame_path
 from ..scene import load
 from . import farm
-from .cache import MAX_BYTES, HairCache, default_folder
-from .frames import FrameResult, check_complete, code_digest, code_files, expected_channels, output_path, render_task
+from .cache import MAX_BYTES, HairCache, default_folder, key as hair_key
 
 log = logging.getLogger("hairpass.shots")
 
 __all__ = ["render_shot", "ShotResult", "FrameResult", "HairCache", "check_complete", "expected_channels",
            "render_task", "default_folder", "code_digest", "code_files"]
+
+# the frame's renderer (hairpass.shots.frames: the GL stack, OpenEXR) is imported when first used, not
+# with the package: `hairpass render` reads the control files ahead (read_ahead) before it loads
+_FRAMES = ("FrameResult", "check_complete", "code_digest", "code_files", "expected_channels", "output_path",
+           "render_task")
+
+
+def __getattr__(name):
+    if name in _FRAMES:
+        from . import frames
+
+        return getattr(frames, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass
@@ -80,6 +94,8 @@ def _cache_arg(cache):
 
 def plan(scene, output, frames, resume: bool) -> tuple[list, list]:
     """(frames to render, frames skipped as complete)."""
+    from .frames import check_complete, output_path
+
     todo, skipped = [], []
     for f in frames:
         why = check_complete(output_path(output, f), scene) if resume else "not resuming"
@@ -91,7 +107,7 @@ def plan(scene, output, frames, resume: bool) -> tuple[list, list]:
 
 def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: bool = False,
                 workers: int = 0, scheduler: str | None = None, cache=True, progress: bool | None = None,
-                dashboard: bool = False, task=render_task, cache_size: int | None = MAX_BYTES,
+                dashboard: bool = False, task=None, cache_size: int | None = MAX_BYTES,
                 write_behind: bool | None = None) -> ShotResult:
     """Render ``frames`` (None: one still) of the scene at ``scene_path`` to ``output`` (a #### pattern).
 
@@ -103,10 +119,10 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
     progress: a tqdm bar on stderr (None: only when stderr is a terminal).
     write_behind: write each EXR in a writer process while the next frame renders (None: when this
     process renders two frames or more with the default task; a farm's workers write their own).
+    ``task``: what renders a job (default :func:`render_task`; tests give their own).
     Failed frames are in the result (``raise_for_failures`` turns them into an error); the others are written.
     """
     t0 = time.perf_counter()
-    sources = code_files()
     scene_path = str(Path(scene_path).resolve())
     scene = load(scene_path)  # a bad scene fails here, once, not on every frame
     if not scene.lights:
@@ -114,13 +130,21 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
                          "would be black; add a [[light]] table (type, direction, intensity)", scene_path)
     output = str(Path(output).resolve())
     frame_list = [None] if frames is None else list(frames)
-    output_path(output, frame_list[0])  # a bad pattern fails here too
+    frame_path(output, frame_list[0])  # a bad pattern fails here too
+    cache_folder = _cache_arg(cache)
+    if task is None and not (workers or scheduler) and not resume:
+        # the first frame's control files, read in a child while this process loads its renderer
+        read_ahead(scene, frame_list[0], cache_folder)
+    from . import frames as frames_mod   # the renderer (GL, OpenEXR)
+
+    task = task or frames_mod.render_task
+    sources = frames_mod.code_files()
     todo, skipped = plan(scene, output, frame_list, resume)
-    result = ShotResult(skipped=skipped, code=code_digest(sources))
+    result = ShotResult(skipped=skipped, code=frames_mod.code_digest(sources))
     if skipped:
         log.warning("resume: %d of %d frames already complete, rendering %d", len(skipped), len(frame_list),
                     len(todo))
-    cache_folder = _cache_arg(cache)
+    output_path = frames_mod.output_path
     jobs = [(scene_path, f, str(output_path(output, f)), cache_folder, cache_size) for f in todo]
     bar = progress_bar(len(jobs), progress)
     done: dict = {}
@@ -145,10 +169,29 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
         _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_behind)
     finally:
         bar.close()
+        readahead.cancel()   # what the frames did not take (one that failed before reading its hair)
     result.results = [done[f] for f in todo if f in done]
     result.seconds = time.perf_counter() - t0
     _warn_changed(result, sources)
     return result
+
+
+def read_ahead(scene, frame, cache_folder=None) -> bool:
+    """Start reading ``frame``'s control-hair files in a child process (:mod:`hairpass.readahead`) while
+    this one starts up, but for the groups whose hairs the cache folder already holds; whether it
+    started."""
+    paths = []
+    for g in scene.hair_groups:
+        if not g.control:
+            continue
+        if cache_folder not in (None, ":memory:"):
+            try:
+                if HairCache(cache_folder, None).path(hair_key(scene, frame, g)).exists():
+                    continue
+            except FileNotFoundError:
+                continue   # the frame says which input is missing
+        paths.append(frame_file(g.control, frame))
+    return readahead.start(paths)
 
 
 class _Quiet:
@@ -180,6 +223,8 @@ def progress_bar(total: int, progress: bool | None):
 def _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_behind):
     """Run the jobs: on a farm (``workers`` local processes or a ``scheduler``), else in this process,
     writing behind where :func:`render_shot` says; ``on_done(job, FrameResult)`` as each finishes."""
+    from . import frames
+
     if workers or scheduler:
         with farm.client(workers, scheduler, dashboard=dashboard) as c:
             if dashboard:
@@ -187,12 +232,13 @@ def _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_beh
                 bar.write(f"hairpass: Dask dashboard at {link}" if link else
                           "hairpass: this Dask cluster serves no dashboard", file=sys.stderr)
             farm.run(c, task, jobs, on_done,
-                     lambda job, msg: FrameResult(job[1], job[2], False, message=f"no worker finished it ({msg})"))
+                     lambda job, msg: frames.FrameResult(job[1], job[2], False,
+                                                         message=f"no worker finished it ({msg})"))
         return
     from . import writer as writer_mod
 
     if write_behind is None:
-        write_behind = task is render_task and len(jobs) > 1
+        write_behind = task is frames.render_task and len(jobs) > 1
     if write_behind and not writer_mod.available():
         log.info("write-behind needs os.memfd_create (Linux): EXRs are written in this process")
         write_behind = False
@@ -205,6 +251,8 @@ def _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_beh
 
 def _warn_changed(result: ShotResult, sources: dict) -> None:
     """Say so when frames were rendered by other code than the shot started with."""
+    from .frames import code_files
+
     now = code_files()
     result.changed = sorted(k for k in sources.keys() | now.keys() if sources.get(k) != now.get(k))
     other = result.other_code

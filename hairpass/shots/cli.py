@@ -77,5 +77,7 @@ def _write_stats(path, result, startup: float):
     from ..files import write_text
 
     frames = [{k: v for k, v in dataclasses.asdict(r).items() if k not in ("code",)} for r in result.results]
+    from .. import readahead
+
     write_text(path, json.dumps({"startup_s": startup, "shot_s": result.seconds, "skipped": result.skipped,
-                                 "frames": frames}, indent=1, default=str))
+                                 "read_ahead": readahead.taken, "frames": frames}, indent=1, default=str))
