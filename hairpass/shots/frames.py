@@ -162,16 +162,18 @@ def render_task(scene_path: str, frame: int | None, out_path: str, cache_folder:
         code = code_digest()
         scene = _scene(scene_path)
         ctx = gl.shared_context()
-        hairs = shadows = loader = None
+        hairs = shadows = loader = skin = None
         if cache_folder is not None:
             cache = _cache(cache_folder, cache_max_bytes)
+            # the skin first: the hair's control file may still be on its way (hairpass.readahead)
+            skin = render.load_skin(scene, frame)
             hairs, cached = cache.groups(scene, frame, render.load_hair)
             loader = cache.loader(render.load_hair)   # the neighbours' hair too (motion), by group
             shadows = cache if cache.folder is not None else None   # the maps too, on disk
         hits = shadows.shadow_hits if shadows is not None else 0
         timed = {}
         stats: dict = {}
-        render.write_frame(scene, frame, out_path, ctx=ctx, hairs=hairs, shadow_cache=shadows, stats=stats,
+        render.write_frame(scene, frame, out_path, ctx=ctx, hairs=hairs, skin=skin, shadow_cache=shadows, stats=stats,
                            loader=loader,
                            writer=_timed_write(timed) if writer is None else
                            (lambda *a, **k: writer.submit(*a, key=frame, **k)))
