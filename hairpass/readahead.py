@@ -1,22 +1,26 @@
-"""The first frame's control-hair files read ahead, on the other core, while the process starts up.
+"""Control-hair files read ahead, on the other core, by a reader process forked at start-up.
 
 A ``hairpass render`` process has two single-threaded stretches before its first frame can draw: its
 own start-up (the EGL context, the sources' digest, the skin's OBJ) and the control file's XML (0.2 s
 for Spot's 6.5 MB groom: expat and the reader's checks hold the interpreter's lock, so a thread would
-not run beside it). :func:`start` forks a child that reads the files with :func:`controlfile.read`,
-the same code the process would run, and sends each :class:`~hairpass.model.ControlHairs` back down
-a pipe (pickled, about 0.5 MB for Spot); :func:`read_control` takes it where the file would have been
-read. So the arrays are those of a read in the process itself.
+not run beside it). In a frame range each frame's control file is such a stretch again, with
+llvmpipe's threads waiting on it. :func:`start` forks a reader while the process still has one thread;
+the reader reads the files it is asked for (:func:`start`'s, then each :func:`ask`'s, in order) with
+:func:`controlfile.read`, the same code the process would run, and sends each
+:class:`~hairpass.model.ControlHairs` back down a pipe (pickled, about 0.5 MB for Spot);
+:func:`read_control` takes it where the file would have been read. So the arrays are those of a read
+in the process itself: the shot loop asks for frame N + 1's files while frame N renders.
 
 What is taken is what the file holds now: a result is used only if the file's size and modification
-time are those it had when the child was forked, and only for the path as given (a ControlHairs keeps
-its ``path``). Where the child could not read a file, or died, or the file changed, the process reads
-it itself, so an error is raised once, here, as it would be without the read-ahead.
+time are those it had when it was asked for, and only for the path as given (a ControlHairs keeps its
+``path``). Where the reader could not read a file, or died, or the file changed, the process reads it
+itself, so an error is raised once, here, as it would be without the read-ahead.
 
-Only from a process with one thread (a fork copies the calling thread alone: another thread's locks
-would stay held in the child) and on systems with ``fork``; the child runs the reader and leaves with
-``os._exit`` (no exit handlers, no flushing of the parent's buffers). Whatever was not taken is
-dropped and its child stopped when the process ends (:func:`cancel`).
+The reader is forked only from a process with one thread (a fork copies the calling thread alone:
+another thread's locks would stay held in the child) and on systems with ``fork``; asking it for more
+later is only writing to a pipe, safe with any threads. It leaves when the process closes its end of
+the requests (:func:`cancel`, also at exit), with ``os._exit`` (no exit handlers, no flushing of the
+parent's buffers); one still reading then is stopped.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ import logging
 import os
 import pickle
 import signal
+from collections import deque
 
 log = logging.getLogger("hairpass.readahead")
 
@@ -45,107 +50,153 @@ def single_threaded() -> bool:
         return False
 
 
-class _Child:
-    """A forked reader: its pid, the pipe's read end, and the (path, stamp) it reads, in order."""
+def _serve(requests, results):
+    """The reader: each request (a pickled list of paths) read in order, a record (path, ok, value) sent
+    for each path, until the requests end."""
+    from . import controlfile
 
-    def __init__(self, pid: int, fd: int, wanted: list):
+    while True:
+        try:
+            paths = pickle.load(requests)
+        except EOFError:
+            return
+        for p in paths:
+            try:
+                rec = (p, True, controlfile.read(p))
+            except Exception:   # the process reads it again and says why
+                rec = (p, False, None)
+            pickle.dump(rec, results, protocol=pickle.HIGHEST_PROTOCOL)
+            results.flush()
+
+
+class _Reader:
+    """A forked reader: its pid, the two pipes, the (path, stamp) asked for and not yet received, in
+    order, and the results received and not yet taken (by path, oldest first)."""
+
+    def __init__(self, pid: int, requests: int, results: int):
         self.pid = pid
-        self.pipe = os.fdopen(fd, "rb")
-        self.pending = list(wanted)
+        self.requests = os.fdopen(requests, "wb")
+        self.results = os.fdopen(results, "rb")
+        self.pending: deque = deque()
         self.got: dict = {}
 
+    @property
+    def alive(self) -> bool:
+        return self.results is not None
+
+    def ask(self, paths) -> int:
+        """Ask for ``paths`` (those that exist); how many were asked for."""
+        wanted = []
+        for p in paths:
+            try:
+                wanted.append((p, _stamp(p)))
+            except OSError:
+                pass   # missing: the process says so when it reads it
+        if not wanted:
+            return 0
+        try:
+            pickle.dump([p for p, _ in wanted], self.requests, protocol=pickle.HIGHEST_PROTOCOL)
+            self.requests.flush()
+        except OSError:   # the reader is gone
+            self.close()
+            return 0
+        self.pending.extend(wanted)
+        return len(wanted)
+
     def take(self, path: str):
-        """The ControlHairs read for ``path`` if the child read it and the file is unchanged, else None."""
-        stamps = [s for p, s in self.pending if p == path]
-        if path not in self.got and not stamps:
+        """The ControlHairs read for ``path`` if the reader read it and the file is unchanged, else None."""
+        if path not in self.got and not any(p == path for p, _ in self.pending):
             return None
         while path not in self.got and self.pending:
             try:
-                p, ok, value = pickle.load(self.pipe)
-            except Exception:   # the child died or was stopped: the rest are read here
+                p, ok, value = pickle.load(self.results)
+            except Exception:   # the reader died or was stopped: the rest are read here
                 self.close()
                 break
-            s = next(s for q, s in self.pending if q == p)
-            self.pending.remove((p, s))
-            self.got[p] = (s, value if ok else None)
-        if not self.pending:
-            self.close(finished=True)
-        s, value = self.got.pop(path, (None, None))
+            _, s = self.pending.popleft()   # the records come in the order asked
+            self.got.setdefault(p, deque()).append((s, value if ok else None))
+        queue = self.got.get(path)
+        if not queue:
+            return None
+        s, value = queue.popleft()
+        if not queue:
+            del self.got[path]
         try:
             return value if value is not None and _stamp(path) == s else None
         except OSError:
             return None
 
-    @property
-    def active(self) -> bool:
-        return self.pipe is not None or bool(self.got)
-
-    def close(self, finished: bool = False):
-        """Close the pipe and reap the child: ``finished``, it has sent everything and is leaving;
-        else it may still be reading what nobody will take, and is stopped."""
-        if self.pipe is None:
+    def close(self):
+        """End the requests and reap the reader (stopped if it is still reading)."""
+        if self.results is None:
             return
-        self.pipe.close()
-        self.pipe = None
+        for f in (self.requests, self.results):
+            try:
+                f.close()
+            except OSError:
+                pass
+        self.results = None
+        busy = bool(self.pending)
         self.pending.clear()
+        self.got.clear()
         try:
-            if not finished and os.waitpid(self.pid, os.WNOHANG) == (0, 0):
-                os.kill(self.pid, signal.SIGKILL)
+            if busy and os.waitpid(self.pid, os.WNOHANG) == (0, 0):
+                os.kill(self.pid, signal.SIGKILL)   # still reading what nobody will take
             os.waitpid(self.pid, 0)
         except ChildProcessError:
             pass
 
 
-_child: _Child | None = None
-taken = 0   # control files this process took from a read-ahead (``--stats``: read_ahead)
+_reader: _Reader | None = None
+taken = 0   # control files this process took from the reader (``--stats``: read_ahead)
 
 
-def start(paths) -> bool:
-    """Read the control-hair files ``paths`` (as the process will name them) in a forked child; False
-    (nothing started) where one is already reading, the process has more than one thread, the system
-    has no fork, or none of the files exists. The files are read in the order given."""
-    global _child
-    if (_child is not None and _child.active) or not ENABLED or not hasattr(os, "fork") or not single_threaded():
+def start(paths=()) -> bool:
+    """Fork the reader (where none is running) and ask it for the control-hair files ``paths`` (as the
+    process will name them); False where none runs: the process has more than one thread, the system
+    has no fork, or ``HAIRPASS_READAHEAD=0``."""
+    global _reader
+    if _reader is not None and _reader.alive:
+        _reader.ask([str(p) for p in paths])
+        return True
+    if not ENABLED or not hasattr(os, "fork") or not single_threaded():
         return False
-    wanted = []
-    for p in dict.fromkeys(str(p) for p in paths):
-        try:
-            wanted.append((p, _stamp(p)))
-        except OSError:
-            pass   # missing: the process says so when it reads it
-    if not wanted:
-        return False
-    from . import controlfile
+    from . import controlfile  # noqa: F401  (imported before the fork: the reader has it)
 
-    r, w = os.pipe()
+    req_r, req_w = os.pipe()
+    res_r, res_w = os.pipe()
     pid = os.fork()
-    if pid == 0:   # the child: read, send, leave
+    if pid == 0:   # the reader
         code = 0
         try:
-            os.close(r)
-            with os.fdopen(w, "wb") as out:
-                for p, _ in wanted:
-                    try:
-                        rec = (p, True, controlfile.read(p))
-                    except Exception:   # the process reads it again and says why
-                        rec = (p, False, None)
-                    pickle.dump(rec, out, protocol=pickle.HIGHEST_PROTOCOL)
-                    out.flush()
+            os.close(req_w)
+            os.close(res_r)
+            with os.fdopen(req_r, "rb") as requests, os.fdopen(res_w, "wb") as results:
+                _serve(requests, results)
         except BaseException:
             code = 1
         os._exit(code)
-    os.close(w)
-    _child = _Child(pid, r, wanted)
-    log.debug("reading %d control file(s) ahead in process %d", len(wanted), pid)
+    os.close(req_r)
+    os.close(res_w)
+    _reader = _Reader(pid, req_w, res_r)
+    _reader.ask([str(p) for p in paths])
+    log.debug("control files read ahead by process %d", pid)
     return True
 
 
+def ask(paths) -> bool:
+    """Ask the running reader for ``paths`` too (a later frame's); False where none runs."""
+    if _reader is None or not _reader.alive:
+        return False
+    return _reader.ask([str(p) for p in paths]) > 0
+
+
 def read_control(path):
-    """The control-hair file at ``path``: :func:`controlfile.read`'s ControlHairs, from the read-ahead
-    where it read this path and the file is unchanged since."""
+    """The control-hair file at ``path``: :func:`controlfile.read`'s ControlHairs, from the reader where
+    it read this path and the file is unchanged since it was asked for."""
     global taken
-    if _child is not None:
-        got = _child.take(str(path))
+    if _reader is not None:
+        got = _reader.take(str(path))
         if got is not None:
             taken += 1
             return got
@@ -155,11 +206,11 @@ def read_control(path):
 
 
 def cancel():
-    """Stop the read-ahead, dropping what was not taken."""
-    global _child
-    if _child is not None:
-        _child.close()
-        _child = None
+    """Stop the reader, dropping what was not taken."""
+    global _reader
+    if _reader is not None:
+        _reader.close()
+        _reader = None
 
 
 atexit.register(cancel)

@@ -1,8 +1,9 @@
-"""The first frame's control files read ahead in a forked child (hairpass.readahead): what the process
-takes is what it would have read itself, field for field; a file changed since the fork, a file the
-child could not read and a child that died are all read by the process itself, with the same result or
-the same error; nothing is forked from a process with threads; and a render reading ahead writes the
-same pixels as one that does not.
+"""Control files read ahead by a reader process forked at start-up (hairpass.readahead): what the
+process takes is what it would have read itself, field for field; a file changed since it was asked
+for, a file the reader could not read and a reader that died are all read by the process itself, with
+the same result or the same error; nothing is forked from a process with threads, but a reader forked
+before them serves later frames; and a render reading ahead writes the same pixels as one that does
+not, a still or a range.
 
 Each case runs in a fresh interpreter (one thread, as the ``hairpass`` command is when it forks): the
 test process itself runs EGL's threads, where the read-ahead rightly refuses to fork."""
@@ -47,8 +48,10 @@ elif case == "cached":   # the scene's [hair] control file, its hairs already in
     c.hairs(scene, None, render.load_hairs)   # now the cache holds them
     res["started_cached"] = shots.read_ahead(scene, None, paths[1])
 else:
+    later = paths[-1] if case == "later" else None   # asked for once the process runs threads
+    paths = paths[:-1] if later else paths
     res["started"] = readahead.start(paths)
-    pid = readahead._child.pid
+    pid = readahead._reader.pid
     if case == "changed":   # the file replaced after the fork: another size, another time
         with open(paths[0], "rb") as f:
             data = f.read()
@@ -63,12 +66,26 @@ else:
         except Exception as e:
             got.append(("error", f"{type(e).__name__}: {e}"))
     res["got"] = got[::-1]
+    if later:   # the same reader serves a later request, asked for from a process with a second thread
+        stop = threading.Event()
+        t = threading.Thread(target=stop.wait)
+        t.start()
+        res["asked"] = readahead.ask([later])
+        res["later"] = readahead.read_control(later)
+        res["same_reader"] = readahead._reader is not None and readahead._reader.pid == pid
+        stop.set()
+        t.join()
     res["taken"] = readahead.taken
-    try:   # reaped once every file was taken or the child failed
-        os.waitpid(pid, os.WNOHANG)
-        res["reaped"] = False
-    except ChildProcessError:
-        res["reaped"] = True
+
+    def reaped():
+        try:
+            os.waitpid(pid, os.WNOHANG)
+            return False
+        except ChildProcessError:
+            return True
+    res["reaped_before_cancel"] = reaped()   # a reader that died is reaped at once; a live one serves on
+    readahead.cancel()
+    res["reaped"] = reaped()
 with open(out, "wb") as f:
     pickle.dump(res, f)
 """
@@ -101,11 +118,21 @@ def grooms(tmp_path_factory):
 def test_what_is_taken_is_what_the_process_reads(tmp_path, grooms):
     a, b = grooms / "a.xml", grooms / "b.hpc"
     res = run_case(tmp_path, "plain", a, b)
-    assert res["started"] and res["taken"] == 2 and res["reaped"]
+    assert res["started"] and res["taken"] == 2
+    assert not res["reaped_before_cancel"] and res["reaped"]   # it waits for more until told to stop
     for (kind, got), path in zip(res["got"], (a, b)):
         assert kind == "ok"
         assert_same(got, controlfile.read(path))
         assert got.path == str(path)   # the path as the process names it
+
+
+def test_the_reader_serves_a_later_frame_once_the_process_runs_threads(tmp_path, grooms):
+    """A frame range asks for frame N + 1's files while frame N renders, with llvmpipe's threads
+    running: the reader forked at start-up serves them, and the same file twice is read twice."""
+    a, b = grooms / "a.xml", grooms / "b.hpc"
+    res = run_case(tmp_path, "later", a, b, a)
+    assert res["started"] and res["asked"] and res["same_reader"] and res["taken"] == 3 and res["reaped"]
+    assert_same(res["later"], controlfile.read(a))
 
 
 def test_a_file_changed_since_the_fork_is_read_again(tmp_path, grooms):
@@ -130,7 +157,7 @@ def test_a_file_the_child_cannot_read_gives_the_processs_own_error(tmp_path, gro
 
 def test_a_child_that_died_leaves_the_reading_to_the_process(tmp_path, grooms):
     res = run_case(tmp_path, "killed", grooms / "a.xml", grooms / "b.hpc")
-    assert res["started"] and res["taken"] == 0 and res["reaped"]
+    assert res["started"] and res["taken"] == 0 and res["reaped_before_cancel"]
     for (kind, got), path in zip(res["got"], (grooms / "a.xml", grooms / "b.hpc")):
         assert kind == "ok"
         assert_same(got, controlfile.read(path))
@@ -151,17 +178,30 @@ def test_only_what_the_cache_does_not_hold_is_read_ahead(tmp_path, grooms):
     assert res == {"started_empty": True, "started_cached": False, "started_nocache": True}
 
 
-def test_the_command_reads_ahead_and_writes_the_same_pixels(tmp_path, grooms):
-    scene = scene_file(grooms)
+@pytest.mark.parametrize("frames", [None, "1-3"])
+def test_the_command_reads_ahead_and_writes_the_same_pixels(tmp_path, grooms, frames):
+    """A still, and a range whose frames each have their own control file (frame 3 the same groom as
+    frame 1): every file taken from the reader, the pixels those of a process reading them itself."""
+    if frames is None:
+        scene = scene_file(grooms)
+    else:
+        for f, name in ((1, "a.xml"), (2, "b.hpc"), (3, "a.xml")):
+            (tmp_path / f"c.{f:04d}.xml").write_bytes((grooms / name).read_bytes())
+        (tmp_path / "skin.obj").write_bytes((grooms / "skin.obj").read_bytes())
+        scene = scene_file(tmp_path, "c.####.xml")
+    names = ["f.exr"] if frames is None else [f"f.{f:04d}.exr" for f in (1, 2, 3)]
     outs = {}
     for ahead in ("1", "0"):
-        out, st = tmp_path / f"ahead{ahead}.exr", tmp_path / f"stats{ahead}.json"
-        r = subprocess.run([sys.executable, "-m", "hairpass.cli", "render", str(scene), "-o", str(out),
-                            "--no-cache", "--stats", str(st)], capture_output=True, text=True,
-                           env={**os.environ, "HAIRPASS_READAHEAD": ahead}, timeout=300)
+        out, st = tmp_path / ahead, tmp_path / f"stats{ahead}.json"
+        r = subprocess.run([sys.executable, "-m", "hairpass.cli", "render", str(scene), "-o",
+                            str(out / ("f.exr" if frames is None else "f.####.exr")), "--no-cache",
+                            "--stats", str(st)] + ([] if frames is None else ["--frames", frames]),
+                           capture_output=True, text=True, env={**os.environ, "HAIRPASS_READAHEAD": ahead},
+                           timeout=300)
         assert r.returncode == 0, r.stderr
-        assert json.loads(st.read_text())["read_ahead"] == (1 if ahead == "1" else 0)
-        outs[ahead] = exr.read(out).layers
-    assert sorted(outs["1"]) == sorted(outs["0"])
-    for k in outs["1"]:
-        np.testing.assert_array_equal(outs["1"][k], outs["0"][k], err_msg=k)
+        assert json.loads(st.read_text())["read_ahead"] == (len(names) if ahead == "1" else 0)
+        outs[ahead] = [exr.read(out / n).layers for n in names]
+    for a, b in zip(outs["1"], outs["0"]):
+        assert sorted(a) == sorted(b)
+        for k in a:
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)

@@ -132,14 +132,17 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
     frame_list = [None] if frames is None else list(frames)
     frame_path(output, frame_list[0])  # a bad pattern fails here too
     cache_folder = _cache_arg(cache)
-    if task is None and not (workers or scheduler) and not resume:
-        # the first frame's control files, read in a child while this process loads its renderer
-        read_ahead(scene, frame_list[0], cache_folder)
+    local = task is None and not (workers or scheduler)
+    if local and not resume:
+        # the first frame's control files, read by a reader process while this one loads its renderer
+        read_ahead(scene, frame_list[0], cache_folder, more=len(frame_list) > 1)
     from . import frames as frames_mod   # the renderer (GL, OpenEXR)
 
     task = task or frames_mod.render_task
     sources = frames_mod.code_files()
     todo, skipped = plan(scene, output, frame_list, resume)
+    if local and resume and todo:
+        read_ahead(scene, todo[0], cache_folder, more=len(todo) > 1)
     result = ShotResult(skipped=skipped, code=frames_mod.code_digest(sources))
     if skipped:
         log.warning("resume: %d of %d frames already complete, rendering %d", len(skipped), len(frame_list),
@@ -166,7 +169,8 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
                          " (behind)" if r.written_behind else "")
 
     try:
-        _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_behind)
+        _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_behind,
+                  (lambda f: read_ahead(scene, f, cache_folder)) if local else None)
     finally:
         bar.close()
         readahead.cancel()   # what the frames did not take (one that failed before reading its hair)
@@ -176,10 +180,11 @@ def render_shot(scene_path, output, frames: list[int] | None = None, *, resume: 
     return result
 
 
-def read_ahead(scene, frame, cache_folder=None) -> bool:
-    """Start reading ``frame``'s control-hair files in a child process (:mod:`hairpass.readahead`) while
-    this one starts up, but for the groups whose hairs the cache folder already holds; whether it
-    started."""
+def read_ahead(scene, frame, cache_folder=None, more: bool = False) -> bool:
+    """Have ``frame``'s control-hair files read by the reader process (:mod:`hairpass.readahead`;
+    forked here the first time, while this process has one thread), but for the groups whose hairs the
+    cache folder already holds; ``more``: later frames will ask (a reader is started even if this one
+    needs none). Whether a reader runs."""
     paths = []
     for g in scene.hair_groups:
         if not g.control:
@@ -191,7 +196,7 @@ def read_ahead(scene, frame, cache_folder=None) -> bool:
             except FileNotFoundError:
                 continue   # the frame says which input is missing
         paths.append(frame_file(g.control, frame))
-    return readahead.start(paths)
+    return readahead.start(paths) if paths or more else False
 
 
 class _Quiet:
@@ -220,9 +225,10 @@ def progress_bar(total: int, progress: bool | None):
     return tqdm(total=total, unit="frame", desc="render", file=sys.stderr, dynamic_ncols=True)
 
 
-def _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_behind):
+def _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_behind, ahead=None):
     """Run the jobs: on a farm (``workers`` local processes or a ``scheduler``), else in this process,
-    writing behind where :func:`render_shot` says; ``on_done(job, FrameResult)`` as each finishes."""
+    writing behind where :func:`render_shot` says; ``on_done(job, FrameResult)`` as each finishes;
+    ``ahead(frame)``, in this process, as a frame starts: the next one's inputs read ahead."""
     from . import frames
 
     if workers or scheduler:
@@ -243,10 +249,17 @@ def _dispatch(jobs, task, on_done, bar, workers, scheduler, dashboard, write_beh
         log.info("write-behind needs os.memfd_create (Linux): EXRs are written in this process")
         write_behind = False
     if write_behind:
-        _render_writing_behind(jobs, task, on_done, writer_mod)
+        _render_writing_behind(jobs, task, on_done, writer_mod, ahead)
     else:
-        for job in jobs:
+        for i, job in enumerate(jobs):
+            _next(jobs, i, ahead)
             on_done(job, task(*job))
+
+
+def _next(jobs, i: int, ahead):
+    """Job ``i`` starts: the next one's inputs asked for (``ahead``), read while this one renders."""
+    if ahead is not None and i + 1 < len(jobs):
+        ahead(jobs[i + 1][1])
 
 
 def _warn_changed(result: ShotResult, sources: dict) -> None:
@@ -264,7 +277,7 @@ def _warn_changed(result: ShotResult, sources: dict) -> None:
                     f" (changed during the run: {files})" if result.changed else " (a worker of another version)")
 
 
-def _render_writing_behind(jobs, task, on_done, writer_mod):
+def _render_writing_behind(jobs, task, on_done, writer_mod, ahead=None):
     """Render the jobs in order, each EXR handed to one writer process; ``on_done`` once it is written."""
     import dataclasses
 
@@ -280,7 +293,8 @@ def _render_writing_behind(jobs, task, on_done, writer_mod):
 
     with writer_mod.WriteBehind() as w:
         try:
-            for job in jobs:
+            for i, job in enumerate(jobs):
+                _next(jobs, i, ahead)
                 r = task(*job, writer=w)
                 if r.ok:
                     pending[job[1]] = (job, r)
