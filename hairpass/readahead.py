@@ -163,9 +163,17 @@ def start(paths=()) -> bool:
         return False
     from . import controlfile  # noqa: F401  (imported before the fork: the reader has it)
 
-    req_r, req_w = os.pipe()
-    res_r, res_w = os.pipe()
-    pid = os.fork()
+    try:
+        req_r, req_w = os.pipe()
+        res_r, res_w = os.pipe()
+    except OSError:   # out of file descriptors: the process reads its own files
+        return False
+    try:
+        pid = os.fork()
+    except OSError:   # out of processes or memory: the same
+        for fd in (req_r, req_w, res_r, res_w):
+            os.close(fd)
+        return False
     if pid == 0:   # the reader
         code = 0
         try:

@@ -205,3 +205,20 @@ def test_the_command_reads_ahead_and_writes_the_same_pixels(tmp_path, grooms, fr
         assert sorted(a) == sorted(b)
         for k in a:
             np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+def test_a_frame_whose_input_cannot_be_read_fails_alone(tmp_path, grooms):
+    """Asking ahead for a frame whose control file cannot be read (here a folder of that name, with the
+    cache's key to make) raises nothing into the shot's loop: that frame fails with its reason, the
+    others are rendered."""
+    from hairpass import shots
+
+    (tmp_path / "c.0001.xml").write_bytes((grooms / "a.xml").read_bytes())
+    (tmp_path / "c.0002.xml").mkdir()
+    (tmp_path / "c.0003.xml").write_bytes((grooms / "b.hpc").read_bytes())
+    (tmp_path / "skin.obj").write_bytes((grooms / "skin.obj").read_bytes())
+    scene = scene_file(tmp_path, "c.####.xml")
+    res = shots.render_shot(scene, tmp_path / "out" / "f.####.exr", [1, 2, 3], cache=tmp_path / "cache",
+                            progress=False)
+    assert [r.frame for r in res.results if r.ok] == [1, 3]
+    assert [r.frame for r in res.failed] == [2] and "c.0002.xml" in res.failed[0].message

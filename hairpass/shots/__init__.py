@@ -16,7 +16,7 @@ from pathlib import Path
 
 
 from .. import readahead
-from ..errors import InputError, RenderError
+from ..errors import HairpassError, InputError, RenderError
 from ..files import frame_file, frame_path
 from ..scene import load
 from . import farm
@@ -189,13 +189,13 @@ def read_ahead(scene, frame, cache_folder=None, more: bool = False) -> bool:
     for g in scene.hair_groups:
         if not g.control:
             continue
-        if cache_folder not in (None, ":memory:"):
-            try:
-                if HairCache(cache_folder, None).path(hair_key(scene, frame, g)).exists():
-                    continue
-            except FileNotFoundError:
-                continue   # the frame says which input is missing
-        paths.append(frame_file(g.control, frame))
+        try:
+            if cache_folder not in (None, ":memory:") and \
+                    HairCache(cache_folder, None).path(hair_key(scene, frame, g)).exists():
+                continue
+            paths.append(frame_file(g.control, frame))
+        except (OSError, HairpassError):
+            continue   # a missing or unreadable input: the frame says what is wrong with it
     return readahead.start(paths) if paths or more else False
 
 
