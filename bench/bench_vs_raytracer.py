@@ -17,8 +17,9 @@ at (0, 0.35, 3.4) looking at (0, 0.1, 0), fov 30.
   error over the pixels the reference covers partly (0.01 < coverage < 0.99): where coverage is hard.
 
 Prints both ratios (Mitsuba's time / ours: > 1 means we are faster), the errors and our phases.
-``--sizes`` also runs ours at 30k (``density = 5250``) and 3M hairs (``density = 525000``): whole
-process and peak RSS (the child's ``ru_maxrss``, llvmpipe's "GPU" memory included).
+``--sizes`` also runs ours at 30k (``density = 5250``) and 3M hairs (``density = 525000``), best of
+``--runs`` with every run shown: whole process and peak RSS (the child's ``ru_maxrss``, llvmpipe's
+"GPU" memory included; the most of the runs).
 
     .venv/bin/python bench/bench_vs_raytracer.py [--density 52500] [--size 1920x1080] [--runs 2] [--sizes]
 """
@@ -188,14 +189,19 @@ def main():
         print(f"ratio at equal coverage error: Mitsuba did not reach ours ({e_ours:.4f}) by {a.spps.split(',')[-1]} spp")
 
     if a.sizes:
-        print("\nother sizes, ours, whole process (--no-cache), one run each:")
+        print(f"\nother sizes, ours, whole process (--no-cache), best of {a.runs} (every run in brackets):")
         for d in (5250, 525000):
             sc = spot_scene.scene(work, d, size)
-            wall, rss, _ = run_timed([spot_scene.HAIRPASS, "render", sc, "-o", work / f"ours_d{d}.exr", "--no-cache",
-                                      "--stats", work / f"ours_d{d}.json"])
-            st = json.loads((work / f"ours_d{d}.json").read_text())["frames"][0]
-            print(f"   density {d:>7g}: {wall:6.1f} s, peak RSS {rss:.0f} MiB, "
-                  f"frame {st['seconds']:.1f} s, EXR write {st['write_seconds']:.2f} s")
+            runs = []
+            for i in range(a.runs):
+                wall, rss, _ = run_timed([spot_scene.HAIRPASS, "render", sc, "-o", work / f"ours_d{d}.exr",
+                                          "--no-cache", "--stats", work / f"ours_d{d}_{i}.json"])
+                runs.append((wall, rss, i))
+            wall, rss, i = min(runs)
+            st = json.loads((work / f"ours_d{d}_{i}.json").read_text())["frames"][0]
+            print(f"   density {d:>7g}: {wall:6.2f} s [{', '.join(f'{r[0]:.2f}' for r in runs)}], "
+                  f"peak RSS {max(r[1] for r in runs):.0f} MiB, frame {st['seconds']:.2f} s, "
+                  f"EXR write {st['write_seconds']:.2f} s")
 
 
 if __name__ == "__main__":
