@@ -4,8 +4,8 @@ A ``hairpass render`` process has two single-threaded stretches before its first
 own start-up (the EGL context, the sources' digest, the skin's OBJ) and the control file's XML (0.2 s
 for Spot's 6.5 MB groom: expat and the reader's checks hold the interpreter's lock, so a thread would
 not run beside it). In a frame range each frame's control file is such a stretch again, with
-llvmpipe's threads waiting on it. :func:`start` forks a reader while the process still has one thread;
-the reader reads the files it is asked for (:func:`start`'s, then each :func:`ask`'s, in order) with
+llvmpipe's threads waiting on it. :func:`start` forks a reader while the process still has one thread
+(later calls only ask it for more); the reader reads the files it is asked for, in order, with
 :func:`controlfile.read`, the same code the process would run, and sends each
 :class:`~hairpass.model.ControlHairs` back down a pipe (pickled, about 0.5 MB for Spot);
 :func:`read_control` takes it where the file would have been read. So the arrays are those of a read
@@ -152,9 +152,10 @@ taken = 0   # control files this process took from the reader (``--stats``: read
 
 
 def start(paths=()) -> bool:
-    """Fork the reader (where none is running) and ask it for the control-hair files ``paths`` (as the
-    process will name them); False where none runs: the process has more than one thread, the system
-    has no fork, or ``HAIRPASS_READAHEAD=0``."""
+    """Ask the reader for the control-hair files ``paths`` (as the process will name them), forking it
+    first where none runs; False where none can: the process has more than one thread, the system has
+    no fork, or ``HAIRPASS_READAHEAD=0``. Asking a running reader is a write to a pipe, safe from a
+    process with any threads (a frame range asks for each next frame so)."""
     global _reader
     if _reader is not None and _reader.alive:
         _reader.ask([str(p) for p in paths])
@@ -190,13 +191,6 @@ def start(paths=()) -> bool:
     _reader.ask([str(p) for p in paths])
     log.debug("control files read ahead by process %d", pid)
     return True
-
-
-def ask(paths) -> bool:
-    """Ask the running reader for ``paths`` too (a later frame's); False where none runs."""
-    if _reader is None or not _reader.alive:
-        return False
-    return _reader.ask([str(p) for p in paths]) > 0
 
 
 def read_control(path):

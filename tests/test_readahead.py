@@ -70,7 +70,7 @@ else:
         stop = threading.Event()
         t = threading.Thread(target=stop.wait)
         t.start()
-        res["asked"] = readahead.ask([later])
+        res["asked"] = readahead.start([later])   # what the shot loop calls for each next frame
         res["later"] = readahead.read_control(later)
         res["same_reader"] = readahead._reader is not None and readahead._reader.pid == pid
         stop.set()
